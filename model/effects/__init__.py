@@ -1,0 +1,107 @@
+"""The effects a scene can name, what each requires, and the processes each switches on.
+
+Like PyBaMM's options, an unknown effect is an error that suggests the nearest names,
+and a missing requirement is an error that names it.  The engine runs the processes of
+the named effects, and only those, in the fixed order of `PROCESS_ORDER`.
+"""
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from model.effects.base import Process
+from model.effects.coalescence import Coalescence
+from model.effects.deformation import Deformation
+from model.effects.dispersoids import Dispersoids
+from model.effects.exposure import Exposure
+from model.effects.fracture import Fracture
+from model.effects.hardening import Hardening
+from model.effects.impact_angle import ImpactAngle
+from model.effects.lamellae import Lamellae
+from model.effects.reoxidation import Reoxidation
+
+#: Order in which processes run within a time step.
+PROCESS_ORDER: tuple[type[Process], ...] = (
+    ImpactAngle, Deformation, Hardening, Exposure, Reoxidation, Fracture, Dispersoids, Coalescence, Lamellae,
+)
+
+WELDING = ("welding", "encapsulation")  # either weld mechanism satisfies a requirement
+
+
+@dataclass(frozen=True)
+class Effect:
+    name: str
+    summary: str
+    equations: str
+    requires: tuple[str | tuple[str, ...], ...]  # a tuple entry: any one of those names
+    processes: tuple[type[Process], ...]
+    applies: Callable | None = None  # scene -> reason it cannot apply, or None
+
+
+def _needs_air(scene):
+    return None if scene.atmosphere == "air" else "needs atmosphere = 'air' (reoxidation happens in air)"
+
+
+def _needs_dispersoid(scene):
+    if any(s.dispersoid for s in scene.powder):
+        return None
+    return "needs a species with dispersoid = true (e.g. material = 'Y2O3')"
+
+
+EFFECTS: dict[str, Effect] = {e.name: e for e in (
+    Effect("deformation", "approach and strain across the contact zone, flattening", "1, 4, 19-21",
+           (), (Deformation,)),
+    Effect("hardening", "work hardening by each species' hardness law, capped at the media", "2-3",
+           ("deformation",), (Hardening,)),
+    Effect("welding", "A-A cold welding of particles of comparable hardness", "5-9, 22",
+           ("deformation",), (Exposure, Coalescence)),
+    Effect("encapsulation", "A-B-A encapsulation of small hard particles by soft ones", "5-9, 22",
+           ("deformation",), (Exposure, Coalescence)),
+    Effect("fracture", "forging fracture of ductile and brittle particles", "11-16",
+           ("deformation",), (Fracture,)),
+    Effect("reoxidation", "re-covering of bared metal between impacts in air", "10",
+           ("deformation", WELDING), (Reoxidation,), _needs_air),
+    Effect("dispersoids", "dispersoids obstructing and prising apart welds", "5, 7 (n_d terms)",
+           ("deformation", WELDING), (Dispersoids,), _needs_dispersoid),
+    Effect("impact_angle", "oblique impacts: tangential forces and reduced approach", "7-8, A1-A20",
+           ("deformation",), (ImpactAngle,)),
+    Effect("lamellae", "refinement of the layered structure welds build", "19-21 on layers",
+           ("deformation", WELDING), (Lamellae,)),
+)}
+
+
+class EffectError(ValueError):
+    pass
+
+
+def _describe(requirement) -> str:
+    return " or ".join(repr(r) for r in requirement) if isinstance(requirement, tuple) else repr(requirement)
+
+
+def check_effects(scene, path: str = "effects") -> tuple[str, ...]:
+    """Validate the scene's effect names; return them in canonical (registry) order."""
+    from model.scene import ParameterError, suggest
+
+    names = list(scene.effects)
+    for name in names:
+        if name not in EFFECTS:
+            raise ParameterError(path, f"unknown effect {name!r}" + suggest(name, EFFECTS))
+    if len(set(names)) != len(names):
+        duplicate = next(n for n in names if names.count(n) > 1)
+        raise ParameterError(path, f"effect {duplicate!r} is listed twice")
+    if "deformation" not in names:
+        raise ParameterError(path, "'deformation' is always required")
+    for name in names:
+        effect = EFFECTS[name]
+        for requirement in effect.requires:
+            options = requirement if isinstance(requirement, tuple) else (requirement,)
+            if not any(option in names for option in options):
+                raise ParameterError(path, f"effect {name!r} requires {_describe(requirement)}")
+        if effect.applies is not None and (reason := effect.applies(scene)):
+            raise ParameterError(path, f"effect {name!r} {reason}")
+    return tuple(name for name in EFFECTS if name in names)
+
+
+def process_classes(effects) -> list[type[Process]]:
+    """The processes the given effects switch on, each once, in PROCESS_ORDER."""
+    wanted = {process for name in effects for process in EFFECTS[name].processes}
+    return [process for process in PROCESS_ORDER if process in wanted]

@@ -1,0 +1,78 @@
+"""Processes: the units the engine composes, in the manner of xarray-simlab.
+
+A process declares the population arrays it owns (`state`), the arrays and per-impact
+values it reads, the output variables it adds and the validity counters it raises.  An
+effect (what a scene names) switches on one or more processes; a process that no
+enabled effect names is never constructed, so it allocates nothing, runs nothing and
+adds no output.
+
+Hooks, all optional, called by the engine in process order:
+- `allocate(engine)`        create the arrays in `state` (at construction)
+- `impact(ctx)`             work on the particles caught in this time step
+- `merge(ctx, a, b, into, count, encapsulated)`
+                            state of welded particles: a, b parent snapshots, each
+                            composite (at slot `into`) holding one particle of a and
+                            `count` of b; `encapsulated` marks A-B-A pairs
+- `split(ctx, slots, parent)` state of the fragments of fractured particles
+- `record(engine, out, k)`  write output variables at output time index k
+"""
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+
+@dataclass(frozen=True)
+class Var:
+    """An output variable: dimensions, CF units and long name."""
+
+    dims: tuple[str, ...]
+    units: str
+    long_name: str
+    dtype: str = "float64"
+
+
+@dataclass(frozen=True)
+class Counter:
+    """A validity counter: simulation particle-impacts at which something happened.
+
+    kind "domain": the scene left the domain where the paper's analysis holds.
+    kind "information": a documented, handled boundary of the model (not an exit).
+    """
+
+    long_name: str
+    kind: str  # "domain" or "information"
+
+
+class Process:
+    state: ClassVar[tuple[str, ...]] = ()
+    reads: ClassVar[tuple[str, ...]] = ()
+    writes: ClassVar[tuple[str, ...]] = ()
+    outputs: ClassVar[dict[str, Var]] = {}
+    counters: ClassVar[dict[str, Counter]] = {}
+
+    def __init__(self, engine):
+        self.engine = engine
+        self.allocate(engine)
+
+    def allocate(self, engine) -> None:
+        pass
+
+    def impact(self, ctx) -> None:
+        pass
+
+    def merge(self, ctx, a: dict, b: dict, into, count, encapsulated) -> None:
+        pass
+
+    def split(self, ctx, slots, parent: dict) -> None:
+        pass
+
+    def record(self, engine, out: dict, k: int) -> None:
+        pass
+
+    def output_vars(self, engine) -> dict[str, Var]:
+        """Output variables for this scene (most processes: the class-level `outputs`)."""
+        return dict(self.outputs)
+
+    def counter_vars(self, engine) -> dict[str, Counter]:
+        """Validity counters for this scene (most processes: the class-level `counters`)."""
+        return dict(self.counters)

@@ -1,0 +1,26 @@
+"""Small helpers several processes share."""
+
+import numpy as np
+
+
+def radius(volume):
+    """Volume-equivalent radius R_p from the volume of one particle (m)."""
+    return np.cbrt(0.75 / np.pi * volume)
+
+
+def is_ductile(ctx):
+    """Particles whose volume is mostly ductile species deform plastically (Section III)."""
+    return ctx.mix("ductile") >= 0.5
+
+
+def strength(ctx, hardness, ductile):
+    """sigma_u of Eqs. 6 and 15 for the caught particles.
+
+    physics.strength = "flow": a ductile particle's tensile strength rises with its flow
+    stress, sigma_u = max(sigma_u0, H/3) (READING-NOTES section 4); "annealed": the
+    as-received sigma_u0 throughout.  Brittle particles keep sigma_u0.
+    """
+    annealed = ctx.mix("tensile_strength")
+    if ctx.engine.scene.physics.strength == "annealed":
+        return np.broadcast_to(annealed, np.shape(hardness))
+    return np.where(ductile, np.maximum(annealed, hardness / 3.0), annealed)

@@ -1,0 +1,63 @@
+"""Effect `deformation`: Eqs. 1, 4 and 19-21 at each caught particle's radial position."""
+
+import numpy as np
+
+from model.appendix_a import PLASTIC_COMPLIANCE_RATIO, compression_duration, plastic_stage_frequency
+from model.contact import centre_approach, coating_strain
+from model.effects.base import Counter, Process
+from model.effects.common import is_ductile
+from model.geometry import shape_after_strain
+
+
+class Deformation(Process):
+    """Approach, strain and flattening of the caught particles.
+
+    A caught pair sits at radius r = r0 U^(1/2) with U uniform (area-uniform over the
+    deformed zone r0^2 = R alpha0 of the coating), so alpha(r) = alpha0_i - U alpha0:
+    alpha0 from the coating's mean hardness sets the zone, alpha0_i from the particle's
+    own hardness its response (harder particles deform less, Section III).  Oblique
+    impacts scale the profile by `approach_factor` (effect impact_angle, Eq. A20).
+    Brittle particles take the strain (for Eq. 13) but do not flatten.
+    """
+
+    reads = ("hardness", "shape", "position", "approach_factor", "tan_theta")
+    writes = ("shape", "strain")
+    counters = {
+        "validity_approach_reaches_coating": Counter(
+            "particle-impacts whose approach (Eq. 1) reached 95 % of the coating thickness; "
+            "strain capped (Eq. 4)", "domain"),
+        "validity_media_hardness_reached": Counter(
+            "particle-impacts of powder as hard as the grinding media", "domain"),
+        "validity_dynamic_fracture_regime": Counter(
+            "particle-impacts at strain rates above the dynamic-fracture limit, where the "
+            "collision analysis does not apply", "domain"),
+        "validity_shape_factor_floor": Counter(
+            "particle-impacts that flattened a particle to the shape-factor floor (1e-6)", "domain"),
+    }
+
+    def allocate(self, engine):
+        mill, physics = engine.scene.mill, engine.scene.physics
+        self.mill = mill
+        self.max_strain = physics.max_impact_strain
+        self.rate_limit = physics.dynamic_strain_rate_limit
+
+    def impact(self, ctx):
+        engine, mill, pop, slots = self.engine, self.mill, self.engine.pop, ctx.slots
+        hardness = pop["hardness"][slots]
+        zone = centre_approach(mill.impact_velocity, mill.ball_radius, mill.ball_density, ctx.coating_hardness)
+        own = centre_approach(mill.impact_velocity, mill.ball_radius, mill.ball_density, hardness)
+        factor = ctx.values.get("approach_factor", 1.0)
+        alpha = factor * np.maximum(own - ctx.values["position"] * zone, 0.0)
+        strain = coating_strain(alpha, mill.coating_thickness, self.max_strain)
+        ctx.values["strain"] = strain.value
+        engine.count("validity_approach_reaches_coating", strain.clamped)
+        engine.count("validity_media_hardness_reached", hardness >= mill.media_hardness)
+        tan_theta = ctx.values.get("tan_theta", 0.0)
+        frequency = plastic_stage_frequency(mill.ball_radius, mill.ball_density, ctx.coating_hardness,
+                                            tan_theta, PLASTIC_COMPLIANCE_RATIO)
+        engine.count("validity_dynamic_fracture_regime",
+                     strain.value > self.rate_limit * compression_duration(frequency))
+        ductile = is_ductile(ctx)
+        shape = shape_after_strain(pop["shape"][slots], strain.value)
+        pop["shape"][slots] = np.where(ductile, shape.value, pop["shape"][slots])
+        engine.count("validity_shape_factor_floor", shape.clamped & ductile)

@@ -1,0 +1,32 @@
+"""Effect `lamellae`: the layered microstructure that welding builds and deformation refines."""
+
+import numpy as np
+
+from model.effects.base import Process, Var
+from model.effects.common import radius
+from model.geometry import semi_axes
+
+
+class Lamellae(Process):
+    """Counts the layers of each particle; their mean thickness is 2 b / layers.
+
+    A weld stacks the layers of both parents (an encapsulated layer of small particles is
+    one layer); deformation thins every layer with the particle; a fracture splits the
+    particle across its layers and keeps their number.
+    """
+
+    state = ("layers",)
+    outputs = {"lamella_thickness": Var(("time",), "m",
+                                        "volume-weighted mean thickness of welded layers (2b / layers)")}
+
+    def allocate(self, engine):
+        engine.pop.allocate("layers", np.ones(engine.size), "lamellae")
+
+    def merge(self, ctx, a, b, into, count, encapsulated):
+        self.engine.pop["layers"][into] = a["layers"] + b["layers"]
+
+    def record(self, engine, out, k):
+        pop = engine.pop
+        held = pop.parcel_volume()
+        minor, _ = semi_axes(radius(pop.volume), pop["shape"])
+        out["lamella_thickness"][k] = np.dot(held, 2.0 * minor / pop["layers"]) / np.sum(held)

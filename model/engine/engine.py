@@ -1,0 +1,385 @@
+"""The milling-time scheme: a time-stepped Monte Carlo of a weighted particle population.
+
+One time step of length dt (docs/model.md, "Milling-time scheme"):
+
+1. Every particle is caught in a collision with probability p = lambda dt, where lambda,
+   the rate at which a given particle is caught, follows from the powder trapped per
+   collision (Eq. 1 at the powder's mean hardness) and the mill's collision frequency.
+   dt is the largest step with p <= `numerics.catch_probability`.
+2. Particles are paired by the involution i <-> (m - i) mod N with m drawn afresh each
+   step; a pair is caught together or not at all, shares one radial position (area
+   uniform over the deformed zone) and one impact angle, and is the only weld candidate
+   of each of its members.
+3. The processes of the scene's effects run in order on the caught particles; welds and
+   fractures change the population through `weld` and `fracture` below.
+"""
+
+import json
+import math
+
+import numpy as np
+import xarray as xr
+
+from model import MODEL_VERSION
+from model.contact import centre_approach
+from model.effects import process_classes
+from model.effects.base import Var
+from model.engine import statistics
+from model.engine.population import Population
+from model.engine.streams import make_streams
+from model.geometry import fractured_shape, welded_shape
+from model.parameters import MATERIAL_FIELDS
+
+#: Parcels holding less than this share of the mean parcel volume are absorbed (_rebalance).
+LIGHT_PARCEL = 1e-2
+
+#: Material properties held as per-species vectors (booleans as 0/1).
+SPECIES_PROPERTIES = tuple(MATERIAL_FIELDS)
+
+
+class StepContext:
+    """What the processes of one time step share.
+
+    `slots` are the caught parcels, ordered [first members of caught pairs, their
+    partners, caught singles]; `pairs` is the number of caught pairs.  Per-impact
+    values (strain, exposure, ...) live in `values`, aligned with `slots`.
+    """
+
+    def __init__(self, engine, t, dt, p, slots, pairs, key, position):
+        self.engine = engine
+        self.key = key  # index of the random draws of each caught particle (shared in a pair)
+        self.t = t
+        self.dt = dt
+        self.p = p
+        self.slots = slots
+        self.pairs = pairs
+        self.values: dict[str, np.ndarray] = {"position": position}
+        self.fractured = np.zeros(len(slots), dtype=bool)
+        pop = engine.pop
+        self.composition = pop["composition"][slots] if "composition" in pop else None
+
+    def mix(self, name):
+        """A material property of each caught particle, by the rule of mixtures (volume)."""
+        return self.engine.mix(name, self.composition)
+
+    def first(self, values):
+        return values[: self.pairs]
+
+    def second(self, values):
+        return values[self.pairs : 2 * self.pairs]
+
+
+class Engine:
+    def __init__(self, scene):
+        self.scene = scene
+        self.species = len(scene.powder)
+        self.size = int(scene.numerics.particles)
+        if self.size < self.species:
+            raise ValueError("numerics.particles must be at least the number of species")
+        self.props = {name: np.array([float(s[name]) for s in scene.powder]) for name in SPECIES_PROPERTIES}
+        self.pop = Population(self.size, self.species)
+        self._initialise_population()
+        self.streams = make_streams(scene)
+        self.counters: dict[str, int] = {}
+        self.tally = {"impacts": 0.0, "welds": 0.0, "encapsulations": 0.0, "fractures": 0.0}
+        self._arange = np.arange(self.size)
+        self.processes = [cls(self) for cls in process_classes(scene.effects)]
+        for process in self.processes:
+            self.counters.update({name: 0 for name in process.counter_vars(self)})
+        self.impacts_per_particle = 0.0
+        self.record_interval = 0.0
+
+    # --- set-up ------------------------------------------------------------------------
+
+    def _initialise_population(self):
+        scene, pop = self.scene, self.pop
+        fractions = np.array([s.volume_fraction for s in scene.powder])
+        counts = _apportion(self.size, fractions)
+        species = np.repeat(np.arange(self.species), counts)
+        radius = np.array([s.particle_radius for s in scene.powder])
+        volume = 4.0 / 3.0 * np.pi * radius**3
+        density = self.props["density"]
+        mass = scene.mill.powder_charge * fractions * density / np.sum(fractions * density)
+        pop.allocate("weight", (mass / (counts * density * volume))[species], "engine")
+        pop.allocate("volume", volume[species], "engine")
+        pop.allocate("shape", np.array([s.shape_factor for s in scene.powder])[species], "engine")
+        pop.allocate("hardness", self.props["hardness"][species], "engine")
+        if self.species > 1:
+            pop.allocate("composition", np.eye(self.species)[species], "engine")
+        self.total_volume = float(np.sum(pop.parcel_volume()))
+        self.mean_density = scene.mill.powder_charge / self.total_volume
+
+    def mix(self, name, composition):
+        """Per-particle property by volume-weighted mixing of the species values."""
+        vector = self.props[name]
+        if composition is None:
+            return vector[0]
+        return composition @ vector
+
+    # --- the time loop -----------------------------------------------------------------
+
+    def coating_hardness(self) -> float:
+        """Volume-weighted mean hardness of the powder: the hardness of the coating."""
+        pop = self.pop
+        return float(np.dot(pop.parcel_volume(), pop["hardness"]) / self.total_volume)
+
+    def catch_rate(self, coating_hardness: float) -> float:
+        """lambda (1/s): collisions per second times the share of the charge trapped in one.
+
+        Trapped powder per collision: the deformed zone of Eq. 1 (area pi R alpha0, the
+        zero of Eq. 1) times both coatings (2 h0) times the packing fraction.
+        """
+        mill = self.scene.mill
+        alpha0 = centre_approach(mill.impact_velocity, mill.ball_radius, mill.ball_density, coating_hardness)
+        trapped = (mill.packing_fraction * np.pi * mill.ball_radius * alpha0
+                   * 2.0 * mill.coating_thickness * self.mean_density)
+        return mill.collision_frequency * trapped / mill.powder_charge
+
+    def run(self) -> xr.Dataset:
+        scene = self.scene
+        times = output_times(scene.milling_time, scene.output_interval)
+        out = self._allocate_outputs(len(times))
+        self._record(out, 0)
+        p_max = scene.numerics.catch_probability
+        t, k = 0.0, 1
+        while k < len(times):
+            coating = self.coating_hardness()
+            rate = self.catch_rate(coating)
+            remaining = times[k] - t
+            if rate * remaining <= p_max * (1.0 + 1e-12):
+                dt, p, arrive = remaining, rate * remaining, True
+            else:
+                dt, p, arrive = p_max / rate, p_max, False
+            self._step(t, dt, p, coating)
+            self.impacts_per_particle += p
+            t = times[k] if arrive else t + dt
+            if arrive:
+                self.record_interval = times[k] - times[k - 1]
+                self._record(out, k)
+                k += 1
+        return self._dataset(times, out)
+
+    def _step(self, t, dt, p, coating_hardness):
+        n = self.size
+        partner = (int(self.streams["pairing"].integers(n)) - self._arange) % n
+        draw = self.streams["impacts"].random(n)
+        firsts = np.flatnonzero((self._arange < partner) & (draw < p))
+        singles = np.flatnonzero((self._arange == partner) & (draw < p))
+        seconds = partner[firsts]
+        slots = np.concatenate((firsts, seconds, singles))
+        key = np.concatenate((firsts, firsts, singles))  # pair members share their draws
+        ctx = StepContext(self, t, dt, p, slots, len(firsts), key, draw[key] / p)
+        ctx.coating_hardness = coating_hardness
+        self.tally["impacts"] += float(np.sum(self.pop.weight[slots]))
+        for process in self.processes:
+            process.impact(ctx)
+        self._rebalance()
+
+    def count(self, name: str, mask) -> None:
+        self.counters[name] += int(np.count_nonzero(mask))
+
+    # --- population events ---------------------------------------------------------------
+
+    def fracture(self, ctx, positions) -> None:
+        """Forging fracture of the caught particles at `positions`: two fragments each."""
+        pop = self.pop
+        slots = ctx.slots[positions]
+        parent = pop.take(slots)
+        self.tally["fractures"] += float(np.sum(parent["weight"]))
+        radius, shape = fractured_shape(_radius(parent["volume"]), parent["shape"])
+        pop["weight"][slots] = 2.0 * parent["weight"]
+        pop["volume"][slots] = 0.5 * parent["volume"]
+        pop["shape"][slots] = shape
+        ctx.fractured[positions] = True
+        for process in self.processes:
+            process.split(ctx, slots, parent)
+
+    def weld(self, ctx, first, second, count, encapsulated) -> None:
+        """Join each real particle of `first` to `count` real particles of `second`.
+
+        first, second: positions (in ctx.slots) of the two parcels of each welding pair;
+        count: real particles of `second` per composite (1 for A-A, a layer for A-B-A);
+        encapsulated: whether the pair is an A-B-A encapsulation (for the tallies and the
+        processes' merge rules).
+        """
+        pop = self.pop
+        a_slots, b_slots = ctx.slots[first], ctx.slots[second]
+        a, b = pop.take(a_slots), pop.take(b_slots)
+        a_done = a["weight"] * count <= b["weight"]  # every particle of `first` is used up
+        composites = np.where(a_done, a["weight"], b["weight"] / count)
+        b_rest = np.where(a_done, b["weight"] - composites * count, 0.0)
+        b_rest[b_rest <= 1e-13 * b["weight"]] = 0.0  # rounding of composites * count
+        into = np.where(a_done, a_slots, b_slots)
+        pop["weight"][a_slots] = np.where(a_done, 0.0, a["weight"] - composites)
+        pop["weight"][b_slots] = b_rest
+        pop["weight"][into] = composites
+        welds = float(np.sum(np.where(encapsulated, 0.0, composites)))
+        self.tally["welds"] += welds
+        self.tally["encapsulations"] += float(np.sum(composites)) - welds
+        self._merge_core(a, b, into, count)
+        for process in self.processes:
+            process.merge(ctx, a, b, into, count, encapsulated)
+        self._refill(b_slots[a_done & (b_rest == 0.0)])
+
+    def _merge_core(self, a, b, into, count):
+        pop = self.pop
+        volume = a["volume"] + count * b["volume"]
+        radius, shape = welded_shape(_radius(a["volume"]), a["shape"], _radius(b["volume"]), b["shape"], count)
+        pop["volume"][into] = volume
+        pop["shape"][into] = shape
+        share = (count * b["volume"] / volume)
+        pop["hardness"][into] = (1.0 - share) * a["hardness"] + share * b["hardness"]
+        if "composition" in pop:
+            pop["composition"][into] = ((1.0 - share)[:, None] * a["composition"]
+                                        + share[:, None] * b["composition"])
+
+    def _rebalance(self) -> None:
+        """Absorb parcels lighter than LIGHT_PARCEL of the mean into their nearest neighbour.
+
+        Welds of parcels of nearly equal weight leave remainders holding almost no powder;
+        they would waste simulation particles.  A light parcel l joins the parcel h nearest
+        to it in log volume (among parcels of the same main species): the joined parcel
+        has weight w_l + w_h and the number-weighted mean particle volume and species
+        volumes, so real particle count and powder mass per species are exact; its other
+        (intensive) state is the volume-weighted mean.  The freed slot is refilled by
+        splitting the heaviest parcel.
+        """
+        pop = self.pop
+        held = pop.parcel_volume()
+        light = np.flatnonzero((held < LIGHT_PARCEL * self.total_volume / self.size) & (pop.weight > 0.0))
+        if light.size == 0:
+            return
+        keep = np.ones(self.size, dtype=bool)
+        keep[light] = False
+        keep &= pop.weight > 0.0
+        heavy = np.flatnonzero(keep)
+        if heavy.size == 0:
+            return
+        target = heavy[_nearest(np.log(pop.volume[heavy]), np.log(pop.volume[light]),
+                                self._main_species(heavy), self._main_species(light))]
+        for l_slot, h_slot in zip(light, target, strict=True):  # few per step; targets may repeat
+            self._absorb(l_slot, h_slot)
+        self._refill(light)
+
+    def _main_species(self, slots):
+        pop = self.pop
+        if "composition" not in pop:
+            return np.zeros(len(slots), dtype=int)
+        return np.argmax(pop["composition"][slots], axis=1)
+
+    def _absorb(self, light, heavy) -> None:
+        pop = self.pop
+        w_l, w_h = pop.weight[light], pop.weight[heavy]
+        v_l, v_h = pop.volume[light], pop.volume[heavy]
+        held_l, held_h = w_l * v_l, w_h * v_h
+        share = held_l / (held_l + held_h)
+        for name, array in pop.arrays.items():
+            if name in ("weight", "volume", "composition"):
+                continue
+            array[heavy] = (1.0 - share) * array[heavy] + share * array[light]
+        if "composition" in pop:
+            composition = pop["composition"]
+            composition[heavy] = (1.0 - share) * composition[heavy] + share * composition[light]
+        pop.weight[heavy] = w_l + w_h
+        pop.volume[heavy] = (held_l + held_h) / (w_l + w_h)
+        pop.weight[light] = 0.0
+
+    def _refill(self, freed) -> None:
+        """Split the heaviest parcels in two to fill slots left empty by equal-weight welds."""
+        if freed.size == 0:
+            return
+        pop = self.pop
+        held = pop.parcel_volume()
+        held[freed] = -np.inf
+        heaviest = np.argsort(held, kind="stable")[::-1][: freed.size]
+        pop.copy(heaviest, freed)
+        pop["weight"][heaviest] *= 0.5
+        pop["weight"][freed] = pop["weight"][heaviest]
+
+    # --- output --------------------------------------------------------------------------
+
+    def output_vars(self) -> dict[str, Var]:
+        variables = statistics.core_outputs(self)
+        for process in self.processes:
+            variables.update(process.output_vars(self))
+        return variables
+
+    def _allocate_outputs(self, n_times):
+        sizes = {"time": n_times, "species": self.species, "size_bin": statistics.SIZE_BINS}
+        out = {name: np.zeros([sizes[d] for d in var.dims], dtype=var.dtype)
+               for name, var in self.output_vars().items()}
+        for name in self.counters:
+            out[name] = np.zeros(n_times, dtype=np.int64)
+        return out
+
+    def _record(self, out, k):
+        statistics.record_core(self, out, k)
+        for process in self.processes:
+            process.record(self, out, k)
+        for name, value in self.counters.items():
+            out[name][k] = value
+        for key in self.tally:
+            self.tally[key] = 0.0
+
+    def _dataset(self, times, out) -> xr.Dataset:
+        variables = self.output_vars()
+        data = {}
+        for name, var in variables.items():
+            data[name] = (var.dims, out[name], {"units": var.units, "long_name": var.long_name})
+        for process in self.processes:
+            for name, counter in process.counter_vars(self).items():
+                data[name] = (("time",), out[name], {
+                    "units": "1", "long_name": counter.long_name, "validity_kind": counter.kind})
+        coords = statistics.coordinates(self, times)
+        attrs = {
+            "title": "masweep milling-time evolution of one scene",
+            "model_version": MODEL_VERSION,
+            "effects": " ".join(self.scene.effects),
+            "scene": json.dumps(self.scene.to_dict(), sort_keys=True),
+            "scene_id": self.scene.digest(),
+            "Conventions": "CF-1.10",
+        }
+        return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def _nearest(keys, queries, key_groups, query_groups) -> np.ndarray:
+    """Index into `keys` of the nearest key to each query, within the same group if any."""
+    result = np.empty(len(queries), dtype=int)
+    for i, (query, group) in enumerate(zip(queries, query_groups, strict=True)):
+        candidates = np.flatnonzero(key_groups == group)
+        if candidates.size == 0:
+            candidates = np.arange(len(keys))
+        result[i] = candidates[np.argmin(np.abs(keys[candidates] - query))]
+    return result
+
+
+def _radius(volume):
+    return np.cbrt(0.75 / np.pi * volume)
+
+
+def _apportion(total: int, fractions) -> np.ndarray:
+    """Whole numbers of parcels per species, proportional to `fractions`, each at least 1."""
+    raw = np.asarray(fractions) * total
+    counts = np.maximum(np.floor(raw).astype(int), 1)
+    while counts.sum() > total:
+        counts[np.argmax(counts)] -= 1
+    order = np.argsort(-(raw - np.floor(raw)), kind="stable")
+    for i in range(total - counts.sum()):
+        counts[order[i % len(order)]] += 1
+    return counts
+
+
+def output_times(milling_time: float, interval: float) -> np.ndarray:
+    """0, interval, 2 interval, ... up to the milling time, which is always included."""
+    n = int(math.floor(milling_time / interval * (1 + 1e-12)))
+    times = interval * np.arange(n + 1)
+    if milling_time - times[-1] > 1e-9 * interval:
+        times = np.append(times, milling_time)
+    else:
+        times[-1] = milling_time
+    return times
+
+
+def run_scene(scene) -> xr.Dataset:
+    """Evolve one scene and return its trajectories as a labelled dataset."""
+    return Engine(scene).run()
