@@ -131,7 +131,7 @@ PHYSICS_DEFAULTS = {
     "exposure": "impact",
     "compliance": "appendix",
     "fracture_clock": "since_formation",
-    "weld_region": "plastic_zone",
+    "weld_region": "particle",
 }
 
 NUMERICS_DEFAULTS = {"particles": 4096, "catch_probability": 1.0}

@@ -34,6 +34,7 @@ class Effect:
     equations: str
     requires: tuple[str | tuple[str, ...], ...]  # a tuple entry: any one of those names
     processes: tuple[type[Process], ...]
+    outputs: tuple[str, ...] = ()  # output variables the effect adds to a scene's dataset
     applies: Callable | None = None  # scene -> reason it cannot apply, or None
 
 
@@ -49,23 +50,23 @@ def _needs_dispersoid(scene):
 
 EFFECTS: dict[str, Effect] = {e.name: e for e in (
     Effect("deformation", "approach and strain across the contact zone, flattening", "1, 4, 19-21",
-           (), (Deformation,)),
+           (), (Deformation,), tuple(Deformation.counters)),
     Effect("hardening", "work hardening by each species' hardness law, capped at the media", "2-3",
-           ("deformation",), (Hardening,)),
+           ("deformation",), (Hardening,), ("species_hardness_mean (two or more species)",)),
     Effect("welding", "A-A cold welding of particles of comparable hardness", "5-9, 22",
-           ("deformation",), (Exposure, Coalescence)),
+           ("deformation",), (Exposure, Coalescence), ("weld_rate", "weld_probability")),
     Effect("encapsulation", "A-B-A encapsulation of small hard particles by soft ones", "5-9, 22",
-           ("deformation",), (Exposure, Coalescence)),
+           ("deformation",), (Exposure, Coalescence), ("encapsulation_rate", "encapsulation_probability")),
     Effect("fracture", "forging fracture of ductile and brittle particles", "11-16",
-           ("deformation",), (Fracture,)),
+           ("deformation",), (Fracture,), ("fracture_rate", "fracture_probability", *Fracture.counters)),
     Effect("reoxidation", "re-covering of bared metal between impacts in air", "10",
-           ("deformation", WELDING), (Reoxidation,), _needs_air),
+           ("deformation", WELDING), (Reoxidation,), tuple(Reoxidation.counters), _needs_air),
     Effect("dispersoids", "dispersoids obstructing and prising apart welds", "5, 7 (n_d terms)",
-           ("deformation", WELDING), (Dispersoids,), _needs_dispersoid),
+           ("deformation", WELDING), (Dispersoids,), tuple(Dispersoids.counters), _needs_dispersoid),
     Effect("impact_angle", "oblique impacts: tangential forces and reduced approach", "7-8, A1-A20",
            ("deformation",), (ImpactAngle,)),
     Effect("lamellae", "refinement of the layered structure welds build", "19-21 on layers",
-           ("deformation", WELDING), (Lamellae,)),
+           ("deformation", WELDING), (Lamellae,), tuple(Lamellae.outputs)),
 )}
 
 

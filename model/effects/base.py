@@ -9,10 +9,9 @@ adds no output.
 Hooks, all optional, called by the engine in process order:
 - `allocate(engine)`        create the arrays in `state` (at construction)
 - `impact(ctx)`             work on the particles caught in this time step
-- `merge(ctx, a, b, into, count, encapsulated)`
-                            state of welded particles: a, b parent snapshots, each
-                            composite (at slot `into`) holding one particle of a and
-                            `count` of b; `encapsulated` marks A-B-A pairs
+- `merge(ctx, a, b, into, encapsulated)`
+                            state of welded particles: a, b parent snapshots, the
+                            composite at slot `into`; `encapsulated` marks A-B-A pairs
 - `split(ctx, slots, parent)` state of the fragments of fractured particles
 - `record(engine, out, k)`  write output variables at output time index k
 """
@@ -60,7 +59,7 @@ class Process:
     def impact(self, ctx) -> None:
         pass
 
-    def merge(self, ctx, a: dict, b: dict, into, count, encapsulated) -> None:
+    def merge(self, ctx, a: dict, b: dict, into, encapsulated) -> None:
         pass
 
     def split(self, ctx, slots, parent: dict) -> None:

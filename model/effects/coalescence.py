@@ -5,9 +5,8 @@ the coating, Section V).  The mechanism is chosen per pair (docs/model.md):
 
 - A-B-A, if `encapsulation` is on, the harder particle is harder than the softer by more
   than `physics.encapsulation_hardness_ratio` and smaller in volume: the soft particle
-  closes over a layer of the hard one's parcel, (c_soft / c_hard)^2 particles of it (at
-  least one).  The bond is the soft metal's own (x_soft^2, sigma_u of the soft
-  particle) against the hard particle's elastic recovery (its H, delta and shape).
+  closes over the hard one.  The bond is the soft metal's own (x_soft^2, sigma_u of the
+  soft particle) against the hard particle's elastic recovery (its H, delta and shape).
 - A-A otherwise, if `welding` is on: J x1 x2 of matching clean metal at the strength of
   the weaker particle, over the contact of the smaller particle (r_p = its c), against
   the elastic recovery at the pair's mean hardness and compliance (Eq. 7).
@@ -96,11 +95,13 @@ class Coalescence(Process):
         weld_strength = np.where(encapsulate, sigma[soft], np.minimum(sigma[first], sigma[second]))
         pair_hardness = np.where(encapsulate, hardness[hard], 0.5 * (hardness[first] + hardness[second]))
         pair_delta = np.where(encapsulate, delta[hard], 0.5 * (delta[first] + delta[second]))
-        covered = interface_dispersoid_fraction(dispersoid[first], dispersoid[second])
+        # A-B-A: the soft metal closes over the hard particle, so both faces are the soft one's.
+        covered = np.where(encapsulate, interface_dispersoid_fraction(dispersoid[soft], dispersoid[soft]),
+                           interface_dispersoid_fraction(dispersoid[first], dispersoid[second]))
 
         area = weld_area(plastic_radius, x1, x2, covered, self.matching)
         if "validity_weld_blocked_by_dispersoids" in engine.counters:
-            engine.count("validity_weld_blocked_by_dispersoids", area.clamped & attempt)
+            engine.count("validity_weld_blocked_by_dispersoids", area.clamped & attempt & (x1 * x2 > 0.0))
         holds = weld_holds(weld_force(area.value, weld_strength),
                            elastic_recovery_force(plastic_radius, pair_hardness, rad[inner], pair_delta,
                                                   covered, tan_theta, PLASTIC_COMPLIANCE_RATIO),
@@ -111,8 +112,7 @@ class Coalescence(Process):
         enc = encapsulate[welded]
         one = np.where(enc, soft[welded], first[welded])
         other = np.where(enc, hard[welded], second[welded])
-        layer = np.where(enc, np.maximum(np.square(major[one] / major[other]), 1.0), 1.0)
-        engine.weld(ctx, one, other, layer, enc)
+        engine.weld(ctx, one, other, enc)
 
     def record(self, engine, out, k):
         impacts = engine.tally["impacts"]

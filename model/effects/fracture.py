@@ -37,7 +37,7 @@ class Fracture(Process):
     }
 
     def allocate(self, engine):
-        engine.pop.allocate("formation_strain", np.zeros(engine.size), "fracture")
+        engine.pop.allocate("formation_strain", np.zeros(engine.pop.n), "fracture")
         props = engine.props
         props["critical_j"] = critical_j_integral(props["fracture_toughness"], props["elastic_modulus"])
         props["critical_strain"] = np.where(props["ductile"] > 0.5,
@@ -63,11 +63,11 @@ class Fracture(Process):
     def split(self, ctx, slots, parent):
         self.engine.pop["formation_strain"][slots] = 0.0
 
-    def merge(self, ctx, a, b, into, count, encapsulated):
+    def merge(self, ctx, a, b, into, encapsulated):
         if self.engine.scene.physics.fracture_clock == "since_formation":
             self.engine.pop["formation_strain"][into] = 0.0
         else:
-            share = count * b["volume"] / (a["volume"] + count * b["volume"])
+            share = b["volume"] / (a["volume"] + b["volume"])
             self.engine.pop["formation_strain"][into] = ((1 - share) * a["formation_strain"]
                                                          + share * b["formation_strain"])
 

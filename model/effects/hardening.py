@@ -19,7 +19,7 @@ class Hardening(Process):
     writes = ("hardness",)
 
     def allocate(self, engine):
-        engine.pop.allocate("species_strain", np.zeros((engine.size, engine.species)), "hardening")
+        engine.pop.allocate("species_strain", np.zeros((engine.pop.n, engine.species)), "hardening")
         self.media = engine.scene.mill.media_hardness
         self.laws = [(s.hardness_law, dict(s)) for s in engine.scene.powder]
 
@@ -40,14 +40,14 @@ class Hardening(Process):
         pop["species_strain"][slots] = strain
         pop["hardness"][slots] = self.particle_hardness(strain, ctx.composition)
 
-    def merge(self, ctx, a, b, into, count, encapsulated):
+    def merge(self, ctx, a, b, into, encapsulated):
         pop = self.engine.pop
         if "composition" in pop:
             held_a = a["volume"][:, None] * a["composition"]
-            held_b = (count * b["volume"])[:, None] * b["composition"]
+            held_b = b["volume"][:, None] * b["composition"]
         else:
             held_a = a["volume"][:, None]
-            held_b = (count * b["volume"])[:, None]
+            held_b = b["volume"][:, None]
         held = held_a + held_b
         mixed = held_a * a["species_strain"] + held_b * b["species_strain"]
         strain = np.divide(mixed, held, out=np.zeros_like(mixed), where=held > 0.0)

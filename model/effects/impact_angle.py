@@ -24,7 +24,7 @@ class ImpactAngle(Process):
     def impact(self, ctx):
         mill = self.mill
         if mill.impact_angle_distribution == "isotropic":
-            theta = np.arcsin(np.sqrt(self.stream.random(self.engine.size)))[ctx.key]
+            theta = np.arcsin(np.sqrt(self.stream.random(self.engine.pop.n)))[ctx.key]
         else:
             theta = np.full(len(ctx.slots), mill.impact_angle)
         ctx.values["tan_theta"] = effective_tangent(theta, PLASTIC_COMPLIANCE_RATIO, mill.friction_coefficient)

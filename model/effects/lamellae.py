@@ -20,9 +20,9 @@ class Lamellae(Process):
                                         "volume-weighted mean thickness of welded layers (2b / layers)")}
 
     def allocate(self, engine):
-        engine.pop.allocate("layers", np.ones(engine.size), "lamellae")
+        engine.pop.allocate("layers", np.ones(engine.pop.n), "lamellae")
 
-    def merge(self, ctx, a, b, into, count, encapsulated):
+    def merge(self, ctx, a, b, into, encapsulated):
         self.engine.pop["layers"][into] = a["layers"] + b["layers"]
 
     def record(self, engine, out, k):

@@ -26,7 +26,7 @@ class Reoxidation(Process):
     }
 
     def allocate(self, engine):
-        engine.pop.allocate("last_impact_time", np.zeros(engine.size), "reoxidation")
+        engine.pop.allocate("last_impact_time", np.zeros(engine.pop.n), "reoxidation")
         self.full = engine.scene.physics.oxide_coverage_time
 
     def impact(self, ctx):
@@ -38,5 +38,5 @@ class Reoxidation(Process):
         engine.count("validity_oxide_coverage_saturated", zeta.clamped)
         engine.count("validity_oxide_exceeds_exposure", net.clamped)
 
-    def merge(self, ctx, a, b, into, count, encapsulated):
+    def merge(self, ctx, a, b, into, encapsulated):
         self.engine.pop["last_impact_time"][into] = ctx.t

@@ -30,9 +30,6 @@ from model.engine.streams import make_streams
 from model.geometry import fractured_shape, welded_shape
 from model.parameters import MATERIAL_FIELDS
 
-#: Parcels holding less than this share of the mean parcel volume are absorbed (_rebalance).
-LIGHT_PARCEL = 1e-2
-
 #: Material properties held as per-species vectors (booleans as 0/1).
 SPECIES_PROPERTIES = tuple(MATERIAL_FIELDS)
 
@@ -73,16 +70,15 @@ class Engine:
     def __init__(self, scene):
         self.scene = scene
         self.species = len(scene.powder)
-        self.size = int(scene.numerics.particles)
-        if self.size < self.species:
+        self.target = int(scene.numerics.particles)
+        if self.target < self.species:
             raise ValueError("numerics.particles must be at least the number of species")
         self.props = {name: np.array([float(s[name]) for s in scene.powder]) for name in SPECIES_PROPERTIES}
-        self.pop = Population(self.size, self.species)
-        self._initialise_population()
+        self.pop = self._initial_population()
         self.streams = make_streams(scene)
         self.counters: dict[str, int] = {}
         self.tally = {"impacts": 0.0, "welds": 0.0, "encapsulations": 0.0, "fractures": 0.0}
-        self._arange = np.arange(self.size)
+        self._freed: list[np.ndarray] = []
         self.processes = [cls(self) for cls in process_classes(scene.effects)]
         for process in self.processes:
             self.counters.update({name: 0 for name in process.counter_vars(self)})
@@ -91,16 +87,24 @@ class Engine:
 
     # --- set-up ------------------------------------------------------------------------
 
-    def _initialise_population(self):
-        scene, pop = self.scene, self.pop
+    def _initial_population(self) -> Population:
+        """Equal-weight particles, apportioned between species by number of real particles.
+
+        With a whole number of simulation particles per species and one common weight,
+        each species' initial particle volume is adjusted (by a relative 1/n_s at most)
+        so that the species masses are exactly the requested shares of the charge.
+        """
+        scene = self.scene
         fractions = np.array([s.volume_fraction for s in scene.powder])
-        counts = _apportion(self.size, fractions)
-        species = np.repeat(np.arange(self.species), counts)
-        radius = np.array([s.particle_radius for s in scene.powder])
-        volume = 4.0 / 3.0 * np.pi * radius**3
         density = self.props["density"]
         mass = scene.mill.powder_charge * fractions * density / np.sum(fractions * density)
-        pop.allocate("weight", (mass / (counts * density * volume))[species], "engine")
+        volume = 4.0 / 3.0 * np.pi * np.array([s.particle_radius for s in scene.powder]) ** 3
+        real = mass / (density * volume)
+        counts = _apportion(self.target, real / np.sum(real))
+        weight = float(np.sum(real) / self.target)
+        volume = mass / (density * weight * counts)
+        species = np.repeat(np.arange(self.species), counts)
+        pop = Population(self.target, self.species, weight)
         pop.allocate("volume", volume[species], "engine")
         pop.allocate("shape", np.array([s.shape_factor for s in scene.powder])[species], "engine")
         pop.allocate("hardness", self.props["hardness"][species], "engine")
@@ -108,6 +112,7 @@ class Engine:
             pop.allocate("composition", np.eye(self.species)[species], "engine")
         self.total_volume = float(np.sum(pop.parcel_volume()))
         self.mean_density = scene.mill.powder_charge / self.total_volume
+        return pop
 
     def mix(self, name, composition):
         """Per-particle property by volume-weighted mixing of the species values."""
@@ -121,7 +126,7 @@ class Engine:
     def coating_hardness(self) -> float:
         """Volume-weighted mean hardness of the powder: the hardness of the coating."""
         pop = self.pop
-        return float(np.dot(pop.parcel_volume(), pop["hardness"]) / self.total_volume)
+        return float(np.dot(pop.volume, pop["hardness"]) / np.sum(pop.volume))
 
     def catch_rate(self, coating_hardness: float) -> float:
         """lambda (1/s): collisions per second times the share of the charge trapped in one.
@@ -160,20 +165,29 @@ class Engine:
         return self._dataset(times, out)
 
     def _step(self, t, dt, p, coating_hardness):
-        n = self.size
-        partner = (int(self.streams["pairing"].integers(n)) - self._arange) % n
+        n = self.pop.n
+        index = np.arange(n)
+        partner = (int(self.streams["pairing"].integers(n)) - index) % n
         draw = self.streams["impacts"].random(n)
-        firsts = np.flatnonzero((self._arange < partner) & (draw < p))
-        singles = np.flatnonzero((self._arange == partner) & (draw < p))
-        seconds = partner[firsts]
-        slots = np.concatenate((firsts, seconds, singles))
+        firsts = np.flatnonzero((index < partner) & (draw < p))
+        singles = np.flatnonzero((index == partner) & (draw < p))
+        slots = np.concatenate((firsts, partner[firsts], singles))
         key = np.concatenate((firsts, firsts, singles))  # pair members share their draws
         ctx = StepContext(self, t, dt, p, slots, len(firsts), key, draw[key] / p)
         ctx.coating_hardness = coating_hardness
-        self.tally["impacts"] += float(np.sum(self.pop.weight[slots]))
+        self.tally["impacts"] += self.pop.weight * len(slots)
         for process in self.processes:
             process.impact(ctx)
-        self._rebalance()
+        if self._freed:
+            self.pop.remove(np.concatenate(self._freed))
+            self._freed = []
+        self.pop.rescale(self.target, self._size_order)
+
+    def _size_order(self) -> np.ndarray:
+        """Particles sorted by main species, then volume: neighbours to merge pairwise."""
+        pop = self.pop
+        main = np.argmax(pop["composition"], axis=1) if "composition" in pop else np.zeros(pop.n)
+        return np.lexsort((pop.volume, main))
 
     def count(self, name: str, mask) -> None:
         self.counters[name] += int(np.count_nonzero(mask))
@@ -181,120 +195,47 @@ class Engine:
     # --- population events ---------------------------------------------------------------
 
     def fracture(self, ctx, positions) -> None:
-        """Forging fracture of the caught particles at `positions`: two fragments each."""
+        """Forging fracture of the caught particles at `positions` into two equal fragments."""
         pop = self.pop
         slots = ctx.slots[positions]
         parent = pop.take(slots)
-        self.tally["fractures"] += float(np.sum(parent["weight"]))
-        radius, shape = fractured_shape(_radius(parent["volume"]), parent["shape"])
-        pop["weight"][slots] = 2.0 * parent["weight"]
-        pop["volume"][slots] = 0.5 * parent["volume"]
+        self.tally["fractures"] += pop.weight * len(slots)
+        _, shape = fractured_shape(_radius(parent["volume"]), parent["shape"])
+        pop.volume[slots] = 0.5 * parent["volume"]
         pop["shape"][slots] = shape
         ctx.fractured[positions] = True
         for process in self.processes:
             process.split(ctx, slots, parent)
+        pop.duplicate(slots)  # the second fragment, identical to the first
 
-    def weld(self, ctx, first, second, count, encapsulated) -> None:
-        """Join each real particle of `first` to `count` real particles of `second`.
+    def weld(self, ctx, first, second, encapsulated) -> None:
+        """Join the caught particles at positions `first` and `second` pairwise.
 
-        first, second: positions (in ctx.slots) of the two parcels of each welding pair;
-        count: real particles of `second` per composite (1 for A-A, a layer for A-B-A);
-        encapsulated: whether the pair is an A-B-A encapsulation (for the tallies and the
-        processes' merge rules).
+        The composite takes the slot of `first` (for A-B-A: the soft particle); the slot
+        of `second` is freed at the end of the step.
         """
         pop = self.pop
-        a_slots, b_slots = ctx.slots[first], ctx.slots[second]
-        a, b = pop.take(a_slots), pop.take(b_slots)
-        a_done = a["weight"] * count <= b["weight"]  # every particle of `first` is used up
-        composites = np.where(a_done, a["weight"], b["weight"] / count)
-        b_rest = np.where(a_done, b["weight"] - composites * count, 0.0)
-        b_rest[b_rest <= 1e-13 * b["weight"]] = 0.0  # rounding of composites * count
-        into = np.where(a_done, a_slots, b_slots)
-        pop["weight"][a_slots] = np.where(a_done, 0.0, a["weight"] - composites)
-        pop["weight"][b_slots] = b_rest
-        pop["weight"][into] = composites
-        welds = float(np.sum(np.where(encapsulated, 0.0, composites)))
-        self.tally["welds"] += welds
-        self.tally["encapsulations"] += float(np.sum(composites)) - welds
-        self._merge_core(a, b, into, count)
+        into, gone = ctx.slots[first], ctx.slots[second]
+        a, b = pop.take(into), pop.take(gone)
+        encapsulations = int(np.count_nonzero(encapsulated))
+        self.tally["welds"] += pop.weight * (len(into) - encapsulations)
+        self.tally["encapsulations"] += pop.weight * encapsulations
+        self._merge_core(a, b, into)
         for process in self.processes:
-            process.merge(ctx, a, b, into, count, encapsulated)
-        self._refill(b_slots[a_done & (b_rest == 0.0)])
+            process.merge(ctx, a, b, into, encapsulated)
+        self._freed.append(gone)
 
-    def _merge_core(self, a, b, into, count):
+    def _merge_core(self, a, b, into):
         pop = self.pop
-        volume = a["volume"] + count * b["volume"]
-        radius, shape = welded_shape(_radius(a["volume"]), a["shape"], _radius(b["volume"]), b["shape"], count)
-        pop["volume"][into] = volume
+        volume = a["volume"] + b["volume"]
+        _, shape = welded_shape(_radius(a["volume"]), a["shape"], _radius(b["volume"]), b["shape"])
+        pop.volume[into] = volume
         pop["shape"][into] = shape
-        share = (count * b["volume"] / volume)
+        share = b["volume"] / volume
         pop["hardness"][into] = (1.0 - share) * a["hardness"] + share * b["hardness"]
         if "composition" in pop:
             pop["composition"][into] = ((1.0 - share)[:, None] * a["composition"]
                                         + share[:, None] * b["composition"])
-
-    def _rebalance(self) -> None:
-        """Absorb parcels lighter than LIGHT_PARCEL of the mean into their nearest neighbour.
-
-        Welds of parcels of nearly equal weight leave remainders holding almost no powder;
-        they would waste simulation particles.  A light parcel l joins the parcel h nearest
-        to it in log volume (among parcels of the same main species): the joined parcel
-        has weight w_l + w_h and the number-weighted mean particle volume and species
-        volumes, so real particle count and powder mass per species are exact; its other
-        (intensive) state is the volume-weighted mean.  The freed slot is refilled by
-        splitting the heaviest parcel.
-        """
-        pop = self.pop
-        held = pop.parcel_volume()
-        light = np.flatnonzero((held < LIGHT_PARCEL * self.total_volume / self.size) & (pop.weight > 0.0))
-        if light.size == 0:
-            return
-        keep = np.ones(self.size, dtype=bool)
-        keep[light] = False
-        keep &= pop.weight > 0.0
-        heavy = np.flatnonzero(keep)
-        if heavy.size == 0:
-            return
-        target = heavy[_nearest(np.log(pop.volume[heavy]), np.log(pop.volume[light]),
-                                self._main_species(heavy), self._main_species(light))]
-        for l_slot, h_slot in zip(light, target, strict=True):  # few per step; targets may repeat
-            self._absorb(l_slot, h_slot)
-        self._refill(light)
-
-    def _main_species(self, slots):
-        pop = self.pop
-        if "composition" not in pop:
-            return np.zeros(len(slots), dtype=int)
-        return np.argmax(pop["composition"][slots], axis=1)
-
-    def _absorb(self, light, heavy) -> None:
-        pop = self.pop
-        w_l, w_h = pop.weight[light], pop.weight[heavy]
-        v_l, v_h = pop.volume[light], pop.volume[heavy]
-        held_l, held_h = w_l * v_l, w_h * v_h
-        share = held_l / (held_l + held_h)
-        for name, array in pop.arrays.items():
-            if name in ("weight", "volume", "composition"):
-                continue
-            array[heavy] = (1.0 - share) * array[heavy] + share * array[light]
-        if "composition" in pop:
-            composition = pop["composition"]
-            composition[heavy] = (1.0 - share) * composition[heavy] + share * composition[light]
-        pop.weight[heavy] = w_l + w_h
-        pop.volume[heavy] = (held_l + held_h) / (w_l + w_h)
-        pop.weight[light] = 0.0
-
-    def _refill(self, freed) -> None:
-        """Split the heaviest parcels in two to fill slots left empty by equal-weight welds."""
-        if freed.size == 0:
-            return
-        pop = self.pop
-        held = pop.parcel_volume()
-        held[freed] = -np.inf
-        heaviest = np.argsort(held, kind="stable")[::-1][: freed.size]
-        pop.copy(heaviest, freed)
-        pop["weight"][heaviest] *= 0.5
-        pop["weight"][freed] = pop["weight"][heaviest]
 
     # --- output --------------------------------------------------------------------------
 
@@ -340,17 +281,6 @@ class Engine:
             "Conventions": "CF-1.10",
         }
         return xr.Dataset(data, coords=coords, attrs=attrs)
-
-
-def _nearest(keys, queries, key_groups, query_groups) -> np.ndarray:
-    """Index into `keys` of the nearest key to each query, within the same group if any."""
-    result = np.empty(len(queries), dtype=int)
-    for i, (query, group) in enumerate(zip(queries, query_groups, strict=True)):
-        candidates = np.flatnonzero(key_groups == group)
-        if candidates.size == 0:
-            candidates = np.arange(len(keys))
-        result[i] = candidates[np.argmin(np.abs(keys[candidates] - query))]
-    return result
 
 
 def _radius(volume):

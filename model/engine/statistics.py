@@ -53,26 +53,24 @@ def species_mass(engine) -> np.ndarray:
 def record_core(engine, out, k) -> None:
     pop = engine.pop
     held = pop.parcel_volume()
-    live = pop.weight > 0.0
-    held_live = held[live]
-    radius = np.cbrt(0.75 / np.pi * pop.volume[live])
+    radius = np.cbrt(0.75 / np.pi * pop.volume)
     diameter = 2.0 * radius
-    out["d10"][k], out["d50"][k], out["d90"][k] = weighted_quantiles(diameter, held_live, [0.1, 0.5, 0.9])
-    hardness = pop["hardness"][live]
-    out["hardness_mean"][k] = np.dot(held_live, hardness) / np.sum(held_live)
+    out["d10"][k], out["d50"][k], out["d90"][k] = weighted_quantiles(diameter, held, [0.1, 0.5, 0.9])
+    hardness = pop["hardness"]
+    out["hardness_mean"][k] = np.dot(held, hardness) / np.sum(held)
     out["hardness_p10"][k], out["hardness_p50"][k], out["hardness_p90"][k] = weighted_quantiles(
-        hardness, held_live, [0.1, 0.5, 0.9])
-    out["shape_factor_mean"][k] = np.dot(held_live, pop["shape"][live]) / np.sum(held_live)
-    out["particles_per_kg"][k] = np.sum(pop.weight) / engine.scene.mill.powder_charge
+        hardness, held, [0.1, 0.5, 0.9])
+    out["shape_factor_mean"][k] = np.dot(held, pop["shape"]) / np.sum(held)
+    out["particles_per_kg"][k] = pop.weight * pop.n / engine.scene.mill.powder_charge
     out["mass"][k] = species_mass(engine)
     histogram, _ = np.histogram(np.clip(diameter, SIZE_BIN_EDGES[0], SIZE_BIN_EDGES[-1] * (1 - 1e-12)),
-                                bins=SIZE_BIN_EDGES, weights=held_live)
-    out["size_distribution"][k] = histogram / np.sum(held_live)
+                                bins=SIZE_BIN_EDGES, weights=held)
+    out["size_distribution"][k] = histogram / np.sum(held)
     out["impacts_per_particle"][k] = engine.impacts_per_particle
     out["impact_interval"][k] = 1.0 / engine.catch_rate(engine.coating_hardness())
     if engine.species > 1:
-        mixed = np.max(pop["composition"][live], axis=1) < 1.0 - 1e-12
-        out["composite_fraction"][k] = np.sum(held_live[mixed]) / np.sum(held_live)
+        mixed = np.max(pop["composition"], axis=1) < 1.0 - 1e-12
+        out["composite_fraction"][k] = np.sum(held[mixed]) / np.sum(held)
 
 
 def coordinates(engine, times) -> dict:
