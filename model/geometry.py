@@ -98,11 +98,17 @@ def _oblate_area_term(shape_factor):
     """
     f = np.asarray(shape_factor, dtype=float)
     e = np.sqrt((1.0 - f) * (1.0 + f))
-    e2 = e * e
-    series = 2.0 * (1.0 + e2 * (1.0 / 3 + e2 * (1.0 / 5 + e2 * (1.0 / 7 + e2 / 9))))
     near_sphere = e < 1e-2
-    log_form = np.divide(2.0 * np.log((1.0 + e) / f), e, out=np.zeros_like(e), where=~near_sphere)
-    return np.square(f) * np.where(near_sphere, series, log_form)
+    safe_e = np.maximum(e, 1e-2)
+    ratio = 2.0 * np.log((1.0 + safe_e) / f) / safe_e
+    if np.any(near_sphere):
+        e2 = np.square(e[near_sphere]) if ratio.ndim else e * e
+        series = 2.0 * (1.0 + e2 * (1.0 / 3 + e2 * (1.0 / 5 + e2 * (1.0 / 7 + e2 / 9))))
+        if ratio.ndim:
+            ratio[near_sphere] = series
+        else:
+            ratio = series
+    return np.square(f) * ratio
 
 
 def surface_area(radius, shape_factor) -> Clamped:

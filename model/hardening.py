@@ -31,12 +31,16 @@ def voce_hardness(strain, hardness, saturation_hardness, voce_strain):
 
     H_0 initial hardness, H_s saturation hardness, eps_c characteristic strain.
     """
-    return saturation_hardness - (saturation_hardness - hardness) * np.exp(-strain / voce_strain)
+    # Past eps/eps_c = 600 the decay (< 1e-260) no longer changes H; the cap only keeps exp
+    # from underflowing at the accumulated strains of long milling runs.
+    decay = np.exp(-np.minimum(np.asarray(strain, dtype=float) / voce_strain, 600.0))
+    return saturation_hardness - (saturation_hardness - hardness) * decay
 
 
 def constant_hardness(strain, hardness):
     """No work hardening (ceramics, or to switch hardening off for one species)."""
-    return np.broadcast_to(np.asarray(hardness, dtype=float), np.shape(strain)).copy()
+    shape = np.broadcast_shapes(np.shape(strain), np.shape(hardness))
+    return np.broadcast_to(np.asarray(hardness, dtype=float), shape).copy()
 
 
 @dataclass(frozen=True)

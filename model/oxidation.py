@@ -27,7 +27,10 @@ def reoxidised_exposed_fraction(exposed, previous, zeta) -> Clamped:
     dividing by zero.  The result is limited to [0, (Delta S/S_f)_i]; `clamped` marks
     where the printed formula fell below 0 (more oxide than bared metal).
     """
-    exposed = np.asarray(exposed, dtype=float)
+    # Broadcast first: `out` below must have the shape of the whole result.
+    exposed, previous, zeta = np.broadcast_arrays(
+        *(np.asarray(v, dtype=float) for v in (exposed, previous, zeta))
+    )
     loss = np.divide(zeta * previous, exposed, out=np.zeros_like(exposed), where=exposed > 0.0)
     value = exposed - loss
     return Clamped(np.clip(value, 0.0, exposed), value < 0.0)

@@ -29,13 +29,14 @@ class Field:
             return "must be a whole number"
         if self.kind is float and (not isinstance(value, float) or not math.isfinite(value)):
             return "must be a finite number"
+        show = (lambda v: str(int(v))) if self.kind is int else (lambda v: f"{v:g}")
         if self.minimum is not None:
             if self.exclusive_minimum and not value > self.minimum:
-                return f"must be greater than {self.minimum:g}"
+                return f"must be greater than {show(self.minimum)}"
             if not self.exclusive_minimum and not value >= self.minimum:
-                return f"must be at least {self.minimum:g}"
+                return f"must be at least {show(self.minimum)}"
         if self.maximum is not None and not value <= self.maximum:
-            return f"must be at most {self.maximum:g}"
+            return f"must be at most {show(self.maximum)}"
         return None
 
 
@@ -92,7 +93,7 @@ SPECIES_FIELDS: dict[str, Field] = {
 
 NUMERICS_FIELDS: dict[str, Field] = {
     "particles": Field(None, "simulation particles (the population size)", kind=int, minimum=2,
-                       exclusive_minimum=False),
+                       maximum=2**22, exclusive_minimum=False),
     "catch_probability": _fraction("largest share of particles impacted in one time step"),
 }
 

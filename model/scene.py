@@ -30,6 +30,8 @@ from model.quantities import QuantityError
 DEFAULT_MILL = "spex-8000"
 DEFAULT_EFFECTS = ("deformation", "hardening", "welding", "fracture")
 SCENE_DEFAULTS = {"atmosphere": "argon"}
+#: Largest number of recorded states per scene (milling_time / output_interval).
+MAX_OUTPUT_TIMES = 100_000
 
 
 class ParameterError(ValueError):
@@ -219,6 +221,8 @@ def _resolve_mill(raw, path: str) -> Params:
     table = _table(raw if raw is not None else {}, path)
     _reject_unknown(table, ("preset", *MILL_FIELDS), path)
     name = table.get("preset", DEFAULT_MILL)
+    if not isinstance(name, str):
+        raise ParameterError(f"{path}.preset", f"must be the name of a mill preset, not {name!r}")
     known = presets.mills()
     if name not in known:
         raise ParameterError(f"{path}.preset", f"unknown mill preset {name!r}" + suggest(name, known))
@@ -239,6 +243,9 @@ def _resolve_powder(raw, path: str) -> tuple[Params, ...]:
         material = table.get("material")
         if material is None:
             raise ParameterError(f"{path}[{position}].material", "missing")
+        if not isinstance(material, str):
+            raise ParameterError(f"{path}[{position}].material",
+                                 f"must be the name of a material preset, not {material!r}")
         if material not in known:
             raise ParameterError(f"{path}[{position}].material",
                                  f"unknown material preset {material!r}" + suggest(material, known))
@@ -258,6 +265,9 @@ def _resolve_powder(raw, path: str) -> tuple[Params, ...]:
         if params.hardness_law not in HARDNESS_LAWS:
             raise ParameterError(f"{here}.hardness_law", f"unknown hardness law {params.hardness_law!r}"
                                  + suggest(params.hardness_law, HARDNESS_LAWS))
+        if params.hardness_law == "voce" and params.saturation_hardness < params.hardness:
+            raise ParameterError(f"{here}.saturation_hardness",
+                                 "must not be below the initial hardness (voce would soften the powder)")
         species.append(params)
     total = math.fsum(s.volume_fraction for s in species)
     if abs(total - 1.0) > 1e-6:
@@ -284,6 +294,9 @@ def build_scene(spec: Mapping, *, seed: int = 0, replicate: int = 0,
     effects = spec.get("effects", list(DEFAULT_EFFECTS))
     if not isinstance(effects, list | tuple) or not all(isinstance(e, str) for e in effects):
         raise ParameterError(f"{path}.effects", f"must be a list of effect names, not {effects!r}")
+    if milling_time / interval > MAX_OUTPUT_TIMES:
+        raise ParameterError(f"{path}.output_interval",
+                             f"gives more than {MAX_OUTPUT_TIMES} output times; choose a longer interval")
     scene = Scene(
         milling_time=milling_time,
         output_interval=interval,
@@ -298,4 +311,7 @@ def build_scene(spec: Mapping, *, seed: int = 0, replicate: int = 0,
         common_random_numbers=common_random_numbers,
         label=label,
     )
+    if scene.numerics.particles < len(scene.powder):
+        raise ParameterError(f"{path}.numerics.particles",
+                             f"must be at least the number of species ({len(scene.powder)})")
     return _replace(scene, effects=check_effects(scene, f"{path}.effects"))

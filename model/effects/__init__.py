@@ -36,6 +36,7 @@ class Effect:
     processes: tuple[type[Process], ...]
     outputs: tuple[str, ...] = ()  # output variables the effect adds to a scene's dataset
     applies: Callable | None = None  # scene -> reason it cannot apply, or None
+    condition: str = ""  # `applies` in words, for `masweep effects`
 
 
 def _needs_air(scene):
@@ -60,9 +61,11 @@ EFFECTS: dict[str, Effect] = {e.name: e for e in (
     Effect("fracture", "forging fracture of ductile and brittle particles", "11-16",
            ("deformation",), (Fracture,), ("fracture_rate", "fracture_probability", *Fracture.counters)),
     Effect("reoxidation", "re-covering of bared metal between impacts in air", "10",
-           ("deformation", WELDING), (Reoxidation,), tuple(Reoxidation.counters), _needs_air),
+           ("deformation", WELDING), (Reoxidation,), tuple(Reoxidation.counters), _needs_air,
+           "atmosphere = 'air'"),
     Effect("dispersoids", "dispersoids obstructing and prising apart welds", "5, 7 (n_d terms)",
-           ("deformation", WELDING), (Dispersoids,), tuple(Dispersoids.counters), _needs_dispersoid),
+           ("deformation", WELDING), (Dispersoids,), tuple(Dispersoids.counters), _needs_dispersoid,
+           "a species with dispersoid = true"),
     Effect("impact_angle", "oblique impacts: tangential forces and reduced approach", "7-8, A1-A20",
            ("deformation",), (ImpactAngle,)),
     Effect("lamellae", "refinement of the layered structure welds build", "19-21 on layers",

@@ -40,8 +40,10 @@ class Coalescence(Process):
         self.aba = scene.has("encapsulation")
         self.ratio = scene.physics.encapsulation_hardness_ratio
         self.matching = scene.physics.matching_constant
-        self.printed = scene.physics.compliance == "printed"
+        # Eq. 7 prints delta = (1 - nu^2)/E; Appendix A's Goldsmith delta is that over pi.
+        self.compliance_factor = np.pi if scene.physics.compliance == "printed" else 1.0
         self.zone = scene.physics.weld_region == "plastic_zone"
+        self.count_blocked = scene.has("dispersoids")
 
     def output_vars(self, engine):
         variables = {}
@@ -61,47 +63,47 @@ class Coalescence(Process):
         if pairs == 0:
             return
         engine, pop = self.engine, self.engine.pop
-        slots = ctx.slots[: 2 * pairs]
-        hardness = pop["hardness"][slots]
-        volume = pop.volume[slots]
+        both = ctx.slots[: 2 * pairs]
+        hardness = pop["hardness"][both]
+        volume = pop.volume[both]
         rad = radius(volume)
-        minor, major = semi_axes(rad, pop["shape"][slots])
-        exposed = pop["exposed_fraction"][slots]
-        ductile = is_ductile(ctx)
-        sigma = strength(ctx, pop["hardness"][ctx.slots], ductile)[: 2 * pairs]
-        delta = np.broadcast_to(hertz_compliance(ctx.mix("elastic_modulus"), ctx.mix("poisson_ratio"))
-                                * (np.pi if self.printed else 1.0), (len(ctx.slots),))[: 2 * pairs]
-        dispersoid = np.broadcast_to(ctx.values.get("dispersoid_fraction", 0.0), (len(ctx.slots),))[: 2 * pairs]
-        tan_theta = np.broadcast_to(ctx.values.get("tan_theta", 0.0), (len(ctx.slots),))[:pairs]
+        _, major = semi_axes(rad, pop["shape"][both])
+        exposed = pop["exposed_fraction"][both]
+        sigma = self._pair_values(ctx, strength(ctx, pop["hardness"][ctx.slots], is_ductile(ctx)), pairs)
+        delta = self._pair_values(ctx, self.compliance_factor * hertz_compliance(
+            ctx.mix("elastic_modulus"), ctx.mix("poisson_ratio")), pairs)
+        dispersoid = self._pair_values(ctx, ctx.values.get("dispersoid_fraction", 0.0), pairs)
+        tan_theta = ctx.first(np.broadcast_to(ctx.values.get("tan_theta", 0.0), ctx.slots.shape))
 
         first, second = np.arange(pairs), np.arange(pairs, 2 * pairs)
         a_softer = hardness[first] <= hardness[second]
         soft = np.where(a_softer, first, second)
         hard = np.where(a_softer, second, first)
-        encapsulate = (self.aba & (hardness[hard] > self.ratio * hardness[soft]) & (volume[hard] < volume[soft]))
-        attempt = np.where(encapsulate, True, self.aa) & ~ctx.fractured[first] & ~ctx.fractured[second]
+        encapsulate = (self._encapsulation_pairs(hardness, volume, soft, hard) if self.aba
+                       else np.zeros(pairs, dtype=bool))
+        attempt = (encapsulate | self.aa) & ~ctx.first(ctx.fractured) & ~ctx.second(ctx.fractured)
 
         # A-A: contact of the smaller particle; A-B-A: the hard particle inside the soft one.
         small = np.where(volume[first] <= volume[second], first, second)
         inner = np.where(encapsulate, hard, small)
         plastic_radius = major[inner]
         if self.zone:
-            mill = self.engine.scene.mill
-            alpha0 = centre_approach(mill.impact_velocity, mill.ball_radius, mill.ball_density, ctx.coating_hardness)
-            zone = contact_radius(alpha0 * np.asarray(ctx.values.get("approach_factor", 1.0)), mill.ball_radius)
-            plastic_radius = np.minimum(plastic_radius, np.broadcast_to(zone, (len(ctx.slots),))[:pairs])
+            plastic_radius = np.minimum(plastic_radius, self._plastic_zone(ctx)[:pairs])
         x1 = np.where(encapsulate, exposed[soft], exposed[first])
         x2 = np.where(encapsulate, exposed[soft], exposed[second])
         weld_strength = np.where(encapsulate, sigma[soft], np.minimum(sigma[first], sigma[second]))
         pair_hardness = np.where(encapsulate, hardness[hard], 0.5 * (hardness[first] + hardness[second]))
         pair_delta = np.where(encapsulate, delta[hard], 0.5 * (delta[first] + delta[second]))
+        # Dispersoids obstruct only where clean metal meets clean metal: the term of Eqs. 5
+        # and 7 is the dispersoid share of the interface times the matching fraction J x1 x2.
         # A-B-A: the soft metal closes over the hard particle, so both faces are the soft one's.
-        covered = np.where(encapsulate, interface_dispersoid_fraction(dispersoid[soft], dispersoid[soft]),
-                           interface_dispersoid_fraction(dispersoid[first], dispersoid[second]))
+        shares = np.where(encapsulate, interface_dispersoid_fraction(dispersoid[soft], dispersoid[soft]),
+                          interface_dispersoid_fraction(dispersoid[first], dispersoid[second]))
+        covered = self.matching * x1 * x2 * shares
 
         area = weld_area(plastic_radius, x1, x2, covered, self.matching)
-        if "validity_weld_blocked_by_dispersoids" in engine.counters:
-            engine.count("validity_weld_blocked_by_dispersoids", area.clamped & attempt & (x1 * x2 > 0.0))
+        if self.count_blocked:
+            engine.count("validity_weld_blocked_by_dispersoids", (area.value <= 0.0) & attempt & (x1 * x2 > 0.0))
         holds = weld_holds(weld_force(area.value, weld_strength),
                            elastic_recovery_force(plastic_radius, pair_hardness, rad[inner], pair_delta,
                                                   covered, tan_theta, PLASTIC_COMPLIANCE_RATIO),
@@ -110,9 +112,25 @@ class Coalescence(Process):
         if welded.size == 0:
             return
         enc = encapsulate[welded]
-        one = np.where(enc, soft[welded], first[welded])
-        other = np.where(enc, hard[welded], second[welded])
-        engine.weld(ctx, one, other, enc)
+        engine.weld(ctx, np.where(enc, soft[welded], first[welded]),
+                    np.where(enc, hard[welded], second[welded]), enc)
+
+    def _encapsulation_pairs(self, hardness, volume, soft, hard):
+        """A-B-A pairs: the hard particle is much harder than the soft one, and smaller."""
+        return (hardness[hard] > self.ratio * hardness[soft]) & (volume[hard] < volume[soft])
+
+    @staticmethod
+    def _pair_values(ctx, values, pairs):
+        """A per-caught-particle value (or one scalar for all) for the 2 * pairs pair members."""
+        values = np.asarray(values, dtype=float)
+        return np.full(2 * pairs, float(values)) if values.ndim == 0 else values[: 2 * pairs]
+
+    def _plastic_zone(self, ctx):
+        """Radius of the collision's plastic zone (Table A1's contact radius) per caught pair."""
+        mill = self.engine.scene.mill
+        alpha0 = centre_approach(mill.impact_velocity, mill.ball_radius, mill.ball_density, ctx.coating_hardness)
+        factor = np.broadcast_to(ctx.values.get("approach_factor", 1.0), ctx.slots.shape)
+        return contact_radius(alpha0 * factor, mill.ball_radius)
 
     def record(self, engine, out, k):
         impacts = engine.tally["impacts"]

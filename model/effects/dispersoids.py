@@ -6,14 +6,15 @@ from model.effects.base import Counter, Process
 class Dispersoids(Process):
     """Share of each caught particle's volume that is dispersoid species.
 
-    By Delesse's principle a section through a particle shows that share as area, so it
-    is the n_d r_d^2 / r_p^2 of its face; the weld criterion combines both faces.
+    By Delesse's principle a section through a particle shows that share as area.  The
+    weld criterion combines both faces and applies the share to the matching clean metal,
+    where dispersoids stand between the metal surfaces: n_d r_d^2 / r_p^2 = J x1 x2 phi.
     """
 
     writes = ("dispersoid_fraction",)
     counters = {
         "validity_weld_blocked_by_dispersoids": Counter(
-            "weld attempts whose dispersoid term exceeded the matching area (Eq. 5 <= 0; no weld)",
+            "weld attempts whose dispersoids covered all the matching clean metal (Eq. 5 area 0)",
             "information"),
     }
 

@@ -4,6 +4,7 @@ import numpy as np
 
 from model.effects.base import Process, Var
 from model.effects.common import radius
+from model.weighted import weighted_mean
 from model.geometry import semi_axes
 
 
@@ -29,4 +30,4 @@ class Lamellae(Process):
         pop = engine.pop
         held = pop.parcel_volume()
         minor, _ = semi_axes(radius(pop.volume), pop["shape"])
-        out["lamella_thickness"][k] = np.dot(held, 2.0 * minor / pop["layers"]) / np.sum(held)
+        out["lamella_thickness"][k] = weighted_mean(2.0 * minor / pop["layers"], held)

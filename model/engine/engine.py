@@ -30,6 +30,9 @@ from model.engine.streams import make_streams
 from model.geometry import fractured_shape, welded_shape
 from model.parameters import MATERIAL_FIELDS
 
+#: Effects that change the population (welds, fractures); without them no pairing is needed.
+POPULATION_EFFECTS = ("welding", "encapsulation", "fracture")
+
 #: Material properties held as per-species vectors (booleans as 0/1).
 SPECIES_PROPERTIES = tuple(MATERIAL_FIELDS)
 
@@ -80,6 +83,8 @@ class Engine:
         self.tally = {"impacts": 0.0, "welds": 0.0, "encapsulations": 0.0, "fractures": 0.0}
         self._freed: list[np.ndarray] = []
         self.processes = [cls(self) for cls in process_classes(scene.effects)]
+        # Without welds or fractures the population never changes: no pairing, no rescaling.
+        self.pairing = any(scene.has(name) for name in POPULATION_EFFECTS)
         for process in self.processes:
             self.counters.update({name: 0 for name in process.counter_vars(self)})
         self.impacts_per_particle = 0.0
@@ -166,14 +171,19 @@ class Engine:
 
     def _step(self, t, dt, p, coating_hardness):
         n = self.pop.n
-        index = np.arange(n)
-        partner = (int(self.streams["pairing"].integers(n)) - index) % n
         draw = self.streams["impacts"].random(n)
-        firsts = np.flatnonzero((index < partner) & (draw < p))
-        singles = np.flatnonzero((index == partner) & (draw < p))
-        slots = np.concatenate((firsts, partner[firsts], singles))
-        key = np.concatenate((firsts, firsts, singles))  # pair members share their draws
-        ctx = StepContext(self, t, dt, p, slots, len(firsts), key, draw[key] / p)
+        if self.pairing:
+            index = np.arange(n)
+            partner = (int(self.streams["pairing"].integers(n)) - index) % n
+            firsts = np.flatnonzero((index < partner) & (draw < p))
+            singles = np.flatnonzero((index == partner) & (draw < p))
+            slots = np.concatenate((firsts, partner[firsts], singles))
+            key = np.concatenate((firsts, firsts, singles))  # pair members share their draws
+            pairs = len(firsts)
+        else:
+            slots = key = np.flatnonzero(draw < p)
+            pairs = 0
+        ctx = StepContext(self, t, dt, p, slots, pairs, key, draw[key] / p)
         ctx.coating_hardness = coating_hardness
         self.tally["impacts"] += self.pop.weight * len(slots)
         for process in self.processes:
@@ -181,7 +191,8 @@ class Engine:
         if self._freed:
             self.pop.remove(np.concatenate(self._freed))
             self._freed = []
-        self.pop.rescale(self.target, self._size_order)
+        if self.pairing:
+            self.pop.rescale(self.target, self._size_order)
 
     def _size_order(self) -> np.ndarray:
         """Particles sorted by main species, then volume: neighbours to merge pairwise."""

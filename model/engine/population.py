@@ -89,13 +89,15 @@ class Population:
         return new
 
     def remove(self, slots) -> None:
-        """Drop the particles at `slots`, filling the holes with particles from the end."""
-        slots = np.unique(np.asarray(slots, dtype=int))
+        """Drop the particles at `slots` (distinct), filling the holes with particles from the end."""
+        slots = np.asarray(slots, dtype=int)
         if slots.size == 0:
             return
         keep_n = self.n - slots.size
-        holes = slots[slots < keep_n]
-        tail = np.setdiff1d(np.arange(keep_n, self.n), slots, assume_unique=True)
+        alive = np.ones(self.n, dtype=bool)
+        alive[slots] = False
+        holes = np.flatnonzero(~alive[:keep_n])
+        tail = keep_n + np.flatnonzero(alive[keep_n:])
         for array in self._arrays.values():
             array[holes] = array[tail]
         self.n = keep_n

@@ -3,21 +3,12 @@
 import numpy as np
 
 from model.effects.base import Var
+from model.weighted import weighted_mean, weighted_quantiles
 
 #: Fixed log-spaced diameter bins, 10 per decade from 10 nm to 10 mm, so that the size
 #: distributions of all scenes of a campaign share one coordinate.
 SIZE_BIN_EDGES = np.logspace(-8, -2, 61)
 SIZE_BINS = len(SIZE_BIN_EDGES) - 1
-
-
-def weighted_quantiles(values, weights, quantiles) -> np.ndarray:
-    """Quantiles of `values` weighted by `weights` (midpoint rule on the sorted values)."""
-    order = np.argsort(values, kind="stable")
-    v, w = values[order], weights[order]
-    cumulative = np.cumsum(w)
-    total = cumulative[-1]
-    midpoints = (cumulative - 0.5 * w) / total
-    return np.interp(quantiles, midpoints, v)
 
 
 def core_outputs(engine) -> dict[str, Var]:
@@ -57,10 +48,10 @@ def record_core(engine, out, k) -> None:
     diameter = 2.0 * radius
     out["d10"][k], out["d50"][k], out["d90"][k] = weighted_quantiles(diameter, held, [0.1, 0.5, 0.9])
     hardness = pop["hardness"]
-    out["hardness_mean"][k] = np.dot(held, hardness) / np.sum(held)
+    out["hardness_mean"][k] = weighted_mean(hardness, held)
     out["hardness_p10"][k], out["hardness_p50"][k], out["hardness_p90"][k] = weighted_quantiles(
         hardness, held, [0.1, 0.5, 0.9])
-    out["shape_factor_mean"][k] = np.dot(held, pop["shape"]) / np.sum(held)
+    out["shape_factor_mean"][k] = weighted_mean(pop["shape"], held)
     out["particles_per_kg"][k] = pop.weight * pop.n / engine.scene.mill.powder_charge
     out["mass"][k] = species_mass(engine)
     histogram, _ = np.histogram(np.clip(diameter, SIZE_BIN_EDGES[0], SIZE_BIN_EDGES[-1] * (1 - 1e-12)),

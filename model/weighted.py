@@ -1,0 +1,18 @@
+"""Weighted statistics of a particle population (weights: the powder volume each holds)."""
+
+import numpy as np
+
+
+def weighted_quantiles(values, weights, quantiles) -> np.ndarray:
+    """Quantiles of `values` weighted by `weights` (midpoint rule on the sorted values)."""
+    order = np.argsort(values, kind="stable")
+    v, w = values[order], weights[order]
+    cumulative = np.cumsum(w)
+    total = cumulative[-1]
+    midpoints = (cumulative - 0.5 * w) / total
+    return np.interp(quantiles, midpoints, v)
+
+
+def weighted_mean(values, weights) -> float:
+    """Weighted mean, kept within the range of `values` (rounding could step outside it)."""
+    return float(np.clip(np.dot(weights, values) / np.sum(weights), np.min(values), np.max(values)))
