@@ -34,7 +34,8 @@ def to_si(text: str, unit: str) -> float:
         raise QuantityError(f"cannot read {text!r} as a quantity ({_reason(exc)})") from None
     if not isinstance(quantity, pint.Quantity):
         quantity = _REGISTRY.Quantity(quantity, "dimensionless")
-    if quantity.dimensionless and not (1 * target).dimensionless:
+    # An angle is dimensionless to pint, so "30" would silently mean 30 rad: require a unit.
+    if quantity.unitless and unit != "1":
         raise QuantityError(f"{text!r} has no unit; expected a quantity in {unit}")
     try:
         value = float(quantity.to(target).magnitude)

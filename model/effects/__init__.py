@@ -37,6 +37,7 @@ class Effect:
     outputs: tuple[str, ...] = ()  # output variables the effect adds to a scene's dataset
     applies: Callable | None = None  # scene -> reason it cannot apply, or None
     condition: str = ""  # `applies` in words, for `masweep effects`
+    changes_population: bool = False  # welds or fractures: the engine must pair particles
 
 
 def _needs_air(scene):
@@ -55,11 +56,14 @@ EFFECTS: dict[str, Effect] = {e.name: e for e in (
     Effect("hardening", "work hardening by each species' hardness law, capped at the media", "2-3",
            ("deformation",), (Hardening,), ("species_hardness_mean (two or more species)",)),
     Effect("welding", "A-A cold welding of particles of comparable hardness", "5-9, 22",
-           ("deformation",), (Exposure, Coalescence), ("weld_rate", "weld_probability")),
+           ("deformation",), (Exposure, Coalescence), ("weld_rate", "weld_probability"),
+           changes_population=True),
     Effect("encapsulation", "A-B-A encapsulation of small hard particles by soft ones", "5-9, 22",
-           ("deformation",), (Exposure, Coalescence), ("encapsulation_rate", "encapsulation_probability")),
+           ("deformation",), (Exposure, Coalescence), ("encapsulation_rate", "encapsulation_probability"),
+           changes_population=True),
     Effect("fracture", "forging fracture of ductile and brittle particles", "11-16",
-           ("deformation",), (Fracture,), ("fracture_rate", "fracture_probability", *Fracture.counters)),
+           ("deformation",), (Fracture,), ("fracture_rate", "fracture_probability", *Fracture.counters),
+           changes_population=True),
     Effect("reoxidation", "re-covering of bared metal between impacts in air", "10",
            ("deformation", WELDING), (Reoxidation,), tuple(Reoxidation.counters), _needs_air,
            "atmosphere = 'air'"),

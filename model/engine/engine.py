@@ -22,16 +22,13 @@ import xarray as xr
 
 from model import MODEL_VERSION
 from model.contact import centre_approach
-from model.effects import process_classes
+from model.effects import EFFECTS, process_classes
 from model.effects.base import Var
 from model.engine import statistics
 from model.engine.population import Population
 from model.engine.streams import make_streams
 from model.geometry import fractured_shape, welded_shape
 from model.parameters import MATERIAL_FIELDS
-
-#: Effects that change the population (welds, fractures); without them no pairing is needed.
-POPULATION_EFFECTS = ("welding", "encapsulation", "fracture")
 
 #: Material properties held as per-species vectors (booleans as 0/1).
 SPECIES_PROPERTIES = tuple(MATERIAL_FIELDS)
@@ -84,7 +81,7 @@ class Engine:
         self._freed: list[np.ndarray] = []
         self.processes = [cls(self) for cls in process_classes(scene.effects)]
         # Without welds or fractures the population never changes: no pairing, no rescaling.
-        self.pairing = any(scene.has(name) for name in POPULATION_EFFECTS)
+        self.pairing = any(EFFECTS[name].changes_population for name in scene.effects)
         for process in self.processes:
             self.counters.update({name: 0 for name in process.counter_vars(self)})
         self.impacts_per_particle = 0.0
