@@ -1,0 +1,488 @@
+"""Campaign files: TOML -> validated, fully resolved scenes.
+
+INTERFACE (shared by sweep.execute, sweep.store and the CLI; keep these names):
+
+    load_campaign(path) -> Campaign      # validates everything first; raises CampaignError
+
+A `Campaign` holds its axes and its expanded scenes.  Each `SceneEntry` has the scene's
+id (model.scene.Scene.digest()), the resolved `Scene`, its coordinates along the sweep
+axes (SI values) and its replicate number.
+
+Every check happens here, before any scene runs: the campaign's own settings, the shape
+of `[sweep]`, and every expanded scene through `model.scene.build_scene`, whose key paths
+are mapped back to the sweep value that produced them.
+"""
+
+import copy
+import itertools
+import re
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from model.parameters import (
+    MILL_FIELDS,
+    NUMERICS_FIELDS,
+    PHYSICS_FIELDS,
+    SCENE_FIELDS,
+    SPECIES_FIELDS,
+    Field,
+)
+from model.scene import ParameterError, Scene, build_scene, suggest
+
+TOP_KEYS = ("campaign", "scene", "sweep")
+CAMPAIGN_KEYS = ("name", "seed", "description", "replicates", "common_random_numbers")
+TOGETHER = "together"  # [[sweep.together]]: the one key under [sweep] that is not an axis
+# The name becomes a folder: ASCII letters, digits, - and _; a leading letter or digit
+# keeps it from reading as a command-line option or a hidden file.
+SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
+MAX_NAME_LENGTH = 100
+
+
+class CampaignError(Exception):
+    """Bad campaign input.  str(error) is one line: '<file>: <key path>: <problem>'."""
+
+    def __init__(self, file, path: str | None, problem: str):
+        self.file = str(file)
+        self.path = path
+        self.problem = problem
+        where = f"{self.file}: {path}: " if path else f"{self.file}: "
+        # TOML keys and strings may hold newlines; the message must stay one line.
+        super().__init__((where + problem).replace("\r", "\\r").replace("\n", "\\n"))
+
+
+@dataclass(frozen=True)
+class Axis:
+    name: str  # dimension name: the last part of `path` ("impact_velocity", "hardness_law")
+    path: str  # as written under [sweep]: "mill.impact_velocity", "powder.Cu.hardness_law"
+    values: tuple  # SI values (float), or text; an `effects` axis holds '+'-joined names
+    labels: tuple[str, ...]  # the values as written in the campaign file
+    units: str | None  # SI unit of `values`; None for text
+    group: int | None = None  # index of its [[sweep.together]] table; None: a factorial axis
+
+
+@dataclass(frozen=True)
+class SceneEntry:
+    id: str
+    scene: Scene
+    coords: dict  # axis name -> value (as in Axis.values)
+    replicate: int
+    labels: dict = field(default_factory=dict)  # axis name -> value as written
+
+
+@dataclass(frozen=True)
+class Campaign:
+    path: Path
+    name: str
+    description: str
+    seed: int
+    replicates: int
+    common_random_numbers: bool
+    text: str  # the campaign file's source
+    axes: tuple[Axis, ...]
+    zipped: bool  # True when any [[sweep.together]] exists: scenes lie along a `scene` dimension
+    scenes: tuple[SceneEntry, ...]
+
+
+@dataclass(frozen=True)
+class _Settings:
+    name: str
+    description: str
+    seed: int
+    replicates: int
+    common_random_numbers: bool
+
+
+@dataclass(frozen=True)
+class _AxisSpec:
+    """A sweep axis as written, before any scene is built."""
+
+    path: str  # scene path: "mill.impact_velocity"
+    key: str  # where it is written: "sweep.mill.impact_velocity", "sweep.together[0]...."
+    raw: tuple  # the values as written
+    field: Field | None  # None for `effects` and `mill.preset`
+    group: int | None
+
+
+_Point = tuple[tuple[_AxisSpec, int], ...]  # one sweep point: each axis with its value index
+
+
+def load_campaign(path) -> Campaign:
+    path = Path(path)
+    try:
+        return _load(path)
+    except ParameterError as error:
+        raise CampaignError(path, error.path, error.message) from None
+
+
+def _load(path: Path) -> Campaign:
+    text = _read(path)
+    data = _parse_toml(text, path)
+    _reject_unknown(data, TOP_KEYS, "")
+    settings = _settings(data.get("campaign"))
+    if "scene" not in data:
+        raise ParameterError("scene", "missing: a campaign needs a [scene] table")
+    spec = _table(data["scene"], "scene")
+    groups = _sweep_groups(data.get("sweep", {}), _species(spec))
+    names = _axis_names([axis for group in groups for axis in group])
+    points = [tuple((axis, index) for group, index in zip(groups, combination, strict=True)
+                    for axis in group)
+              for combination in itertools.product(*(range(len(g[0].raw)) for g in groups))]
+    built = [(point, _build_point(spec, point, points, settings, names)) for point in points]
+    _reject_duplicates(built)
+    return Campaign(
+        path=path,
+        name=settings.name,
+        description=settings.description,
+        seed=settings.seed,
+        replicates=settings.replicates,
+        common_random_numbers=settings.common_random_numbers,
+        text=text,
+        axes=_axes(groups, names, built),
+        zipped=any(axis.group is not None for group in groups for axis in group),
+        scenes=tuple(entry for point, scenes in built for entry in _entries(point, scenes, names)),
+    )
+
+
+# --- the file ------------------------------------------------------------------------------
+
+
+def _read(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except OSError as error:
+        raise CampaignError(path, None, f"cannot read the file: {error.strerror or error}") from None
+    except UnicodeDecodeError:
+        raise CampaignError(path, None, "cannot read the file: it is not UTF-8 text") from None
+
+
+_TOML_POSITION = re.compile(r" \(at line (\d+), column (\d+)\)$")
+
+
+def _parse_toml(text: str, path: Path) -> dict:
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        message = str(error)
+        if match := _TOML_POSITION.search(message):
+            where, problem = f"line {match[1]}, column {match[2]}", message[: match.start()]
+        else:
+            where, problem = "end of file", message.removesuffix(" (at end of document)")
+        raise CampaignError(path, where, f"TOML syntax error: {problem}") from None
+
+
+# --- [campaign] ----------------------------------------------------------------------------
+
+
+def _settings(raw) -> _Settings:
+    if raw is None:
+        raise ParameterError("campaign", "missing: a campaign needs a [campaign] table with a name")
+    table = _table(raw, "campaign")
+    _reject_unknown(table, CAMPAIGN_KEYS, "campaign")
+    return _Settings(
+        name=_name(table.get("name")),
+        description=_text(table.get("description", ""), "campaign.description"),
+        seed=_whole_number(table.get("seed", 0), "campaign.seed", minimum=0),
+        replicates=_whole_number(table.get("replicates", 1), "campaign.replicates", minimum=1),
+        common_random_numbers=_flag(table.get("common_random_numbers", True),
+                                    "campaign.common_random_numbers"),
+    )
+
+
+def _name(raw) -> str:
+    if raw is None:
+        raise ParameterError("campaign.name", "missing: name the campaign (its output folder)")
+    name = _text(raw, "campaign.name")
+    if not SAFE_NAME.fullmatch(name) or len(name) > MAX_NAME_LENGTH:
+        raise ParameterError("campaign.name", f"{name!r} is not a safe folder name: use letters, "
+                             f"digits, - and _ only, starting with a letter or digit, "
+                             f"at most {MAX_NAME_LENGTH} characters")
+    return name
+
+
+def _text(raw, path: str) -> str:
+    if not isinstance(raw, str):
+        raise ParameterError(path, f"must be text, not {raw!r}")
+    return raw
+
+
+def _whole_number(raw, path: str, minimum: int) -> int:
+    # bool is an int in Python but never a count; floats are refused rather than rounded
+    if isinstance(raw, bool) or not isinstance(raw, int):
+        raise ParameterError(path, f"must be a whole number, not {raw!r}")
+    if raw < minimum:
+        raise ParameterError(path, f"must be at least {minimum} (got {raw})")
+    return raw
+
+
+def _flag(raw, path: str) -> bool:
+    if not isinstance(raw, bool):
+        raise ParameterError(path, f"must be true or false, not {raw!r}")
+    return raw
+
+
+def _table(raw, path: str) -> Mapping:
+    if not isinstance(raw, Mapping):
+        raise ParameterError(path, f"must be a table, not {raw!r}")
+    return raw
+
+
+def _reject_unknown(table: Mapping, allowed, prefix: str) -> None:
+    for key in table:
+        if key not in allowed:
+            path = f"{prefix}.{key}" if prefix else key
+            raise ParameterError(path, "unknown key" + suggest(key, allowed))
+
+
+# --- [sweep] -------------------------------------------------------------------------------
+
+
+def _species(spec: Mapping) -> tuple[str, ...]:
+    """Materials listed in [[scene.powder]]; build_scene reports a malformed powder."""
+    powder = spec.get("powder")
+    if not isinstance(powder, list):
+        return ()
+    return tuple(entry["material"] for entry in powder
+                 if isinstance(entry, Mapping) and isinstance(entry.get("material"), str))
+
+
+def _sweepable(species) -> dict[str, Field | None]:
+    """Every scene path an axis may name, with its field (None: effects, mill preset)."""
+    paths: dict[str, Field | None] = {**SCENE_FIELDS, "effects": None, "mill.preset": None}
+    paths.update({f"mill.{name}": f for name, f in MILL_FIELDS.items()})
+    for material in species:
+        paths.update({f"powder.{material}.{name}": f for name, f in SPECIES_FIELDS.items()
+                      if name != "material"})
+    paths.update({f"numerics.{name}": f for name, f in NUMERICS_FIELDS.items()})
+    paths.update({f"physics.{name}": f for name, f in PHYSICS_FIELDS.items()})
+    return paths
+
+
+def _flatten(table: Mapping, prefix: str = ""):
+    """(path, value) pairs; `mill.x = [...]` unquoted in TOML arrives as nested tables."""
+    for key, value in table.items():
+        path = f"{prefix}.{key}" if prefix else key
+        if isinstance(value, Mapping):
+            yield from _flatten(value, path)
+        else:
+            yield path, value
+
+
+def _sweep_groups(raw, species) -> list[tuple[_AxisSpec, ...]]:
+    """Groups of axes in file order: a factorial axis alone, a together table's axes zipped."""
+    sweep = _table(raw, "sweep")
+    paths = _sweepable(species)
+    groups: list[tuple[_AxisSpec, ...]] = []
+    for key, value in sweep.items():
+        if key == TOGETHER:
+            groups += _together_groups(value, paths, species)
+        else:
+            groups += [(_axis(path, values, f"sweep.{path}", None, paths, species),)
+                       for path, values in _flatten({key: value})]
+    _reject_repeated_axes(groups)
+    return groups
+
+
+def _together_groups(raw, paths, species) -> list[tuple[_AxisSpec, ...]]:
+    if not isinstance(raw, list) or not all(isinstance(table, Mapping) for table in raw):
+        raise ParameterError("sweep.together", "must be [[sweep.together]] tables of axes")
+    groups = []
+    for index, table in enumerate(raw):
+        here = f"sweep.together[{index}]"
+        group = tuple(_axis(path, values, f"{here}.{path}", index, paths, species)
+                      for path, values in _flatten(table))
+        if not group:
+            raise ParameterError(here, "empty: list the axes to sweep together")
+        if len({len(axis.raw) for axis in group}) > 1:
+            lengths = ", ".join(f"{axis.path} has {len(axis.raw)}" for axis in group)
+            raise ParameterError(here, f"lists of unequal length ({lengths}); "
+                                 "axes swept together need one value per point")
+        groups.append(group)
+    return groups
+
+
+def _axis(path: str, values, key: str, group, paths, species) -> _AxisSpec:
+    if path not in paths:
+        raise ParameterError(key, _unknown_path(path, paths, species))
+    if not isinstance(values, list):
+        raise ParameterError(key, f"must be a list of values, not {values!r}")
+    if not values:
+        raise ParameterError(key, "empty axis: list at least one value")
+    return _AxisSpec(path, key, tuple(values), paths[path], group)
+
+
+def _unknown_path(path: str, paths, species) -> str:
+    parts = path.split(".")
+    if len(parts) == 3 and parts[0] == "powder" and parts[2] in SPECIES_FIELDS:
+        if parts[2] == "material":
+            return "a species' material cannot be swept; list each material in [[scene.powder]]"
+        if parts[1] not in species:
+            listed = ", ".join(species) or "none"
+            return (f"no species {parts[1]!r} in [[scene.powder]] (it lists {listed})"
+                    + suggest(parts[1], species))
+    return "unknown scene field" + suggest(path, paths)
+
+
+def _reject_repeated_axes(groups) -> None:
+    seen: dict[str, str] = {}
+    for axis in (axis for group in groups for axis in group):
+        if axis.path in seen:
+            raise ParameterError(axis.key, f"axis already swept at {seen[axis.path]}")
+        seen[axis.path] = axis.key
+
+
+def _axis_names(axes) -> dict[str, str]:
+    """Dimension names: the path's last part, or the whole path with '_' where two clash."""
+    short = [axis.path.rsplit(".", 1)[-1] for axis in axes]
+    return {axis.path: name if short.count(name) == 1 else axis.path.replace(".", "_")
+            for axis, name in zip(axes, short, strict=True)}
+
+
+# --- expansion -----------------------------------------------------------------------------
+
+
+def _label(raw) -> str:
+    """A value as written: text as is, an effects list '+'-joined, TOML booleans lower case."""
+    if isinstance(raw, bool):
+        return "true" if raw else "false"
+    if isinstance(raw, list | tuple):
+        return "+".join(_label(item) for item in raw)
+    return str(raw)
+
+
+def _point_label(point: _Point, names, campaign_name: str) -> str:
+    return ", ".join(f"{names[axis.path]}={_label(axis.raw[i])}" for axis, i in point) or campaign_name
+
+
+def _replicate_label(label: str, replicate: int, replicates: int) -> str:
+    return f"{label}, replicate {replicate}" if replicates > 1 else label
+
+
+def _build_point(spec: Mapping, point: _Point, points, settings: _Settings, names) -> list[Scene]:
+    """The scene of one sweep point, once per replicate; errors name the sweep value."""
+    point_spec = _with_values(spec, point)
+    label = _point_label(point, names, settings.name)
+    try:
+        return [_build(point_spec, seed=settings.seed, replicate=replicate,
+                       common_random_numbers=settings.common_random_numbers,
+                       label=_replicate_label(label, replicate, settings.replicates))
+                for replicate in range(settings.replicates)]
+    except ParameterError as error:
+        raise _locate(error, spec, point, points, label) from None
+
+
+def _build(spec: Mapping, **random) -> Scene:
+    _check_preset_names(spec)
+    return build_scene(spec, **random)
+
+
+def _check_preset_names(spec: Mapping) -> None:
+    """Stopgap: build_scene looks preset names up unchecked, so a list would raise TypeError."""
+    mill = spec.get("mill")
+    if isinstance(mill, Mapping) and "preset" in mill:
+        _text(mill["preset"], "scene.mill.preset")
+    powder = spec.get("powder")
+    for position, entry in enumerate(powder if isinstance(powder, list) else ()):
+        if isinstance(entry, Mapping) and "material" in entry:
+            _text(entry["material"], f"scene.powder[{position}].material")
+
+
+def _with_values(spec: Mapping, point: _Point) -> dict:
+    scene = copy.deepcopy(dict(spec))
+    for axis, index in point:
+        _insert(scene, axis.path, copy.deepcopy(axis.raw[index]))
+    return scene
+
+
+def _insert(scene: dict, path: str, value) -> None:
+    *sections, name = path.split(".")
+    if sections[:1] == ["powder"]:
+        # the species exists: _axis checked the path against the listed materials
+        container = next(entry for entry in scene["powder"]
+                         if isinstance(entry, Mapping) and entry.get("material") == sections[1])
+    else:
+        container = scene
+        for section in sections:
+            if not isinstance(container, dict):
+                break
+            container = container.setdefault(section, {})
+    if isinstance(container, dict):  # otherwise build_scene reports the malformed table
+        container[name] = value
+
+
+def _locate(error: ParameterError, spec: Mapping, point: _Point, points, label: str):
+    """Point the error at the sweep value behind it, or say which sweep point failed."""
+    for axis, index in point:
+        if error.path == f"scene.{axis.path}":
+            return ParameterError(f"{axis.key}[{index}]", error.message)
+    if not all(_fails_alike(spec, other, error) for other in points):
+        return ParameterError(error.path, f"{error.message} (in the scene {label})")
+    return error  # every sweep point fails so: a fault of [scene] itself
+
+
+def _fails_alike(spec: Mapping, point: _Point, error: ParameterError) -> bool:
+    try:
+        _build(_with_values(spec, point))
+    except ParameterError as other:
+        return (other.path, other.message) == (error.path, error.message)
+    return False
+
+
+def _reject_duplicates(built) -> None:
+    """Two sweep points giving one scene would run twice and clash in the store."""
+    first: dict[str, _Point] = {}
+    for point, scenes in built:
+        for scene in scenes:
+            if (earlier := first.setdefault(scene.digest(), point)) is not point:
+                raise _duplicate_error(point, earlier)
+
+
+def _duplicate_error(point: _Point, earlier: _Point) -> ParameterError:
+    differing = [(axis, i, j) for (axis, i), (_, j) in zip(point, earlier, strict=True) if i != j]
+    # prefer an axis whose labels differ: within a together table some may repeat a value
+    axis, i, j = next((d for d in differing if _label(d[0].raw[d[1]]) != _label(d[0].raw[d[2]])),
+                      differing[0])
+    return ParameterError(f"{axis.key}[{i}]", f"{_label(axis.raw[i])!r} gives the same scene as "
+                          f"{_label(axis.raw[j])!r} ({axis.key}[{j}]); remove one")
+
+
+def _coordinate(scene: Scene, axis: _AxisSpec, raw):
+    """The SI value the resolved scene holds at the axis path."""
+    *sections, name = axis.path.split(".")
+    if axis.path == "effects":
+        return "+".join(scene.effects)  # canonical (registry) order
+    if axis.path == "mill.preset":
+        return raw  # the scene keeps the preset's values, not its name
+    if not sections:
+        return getattr(scene, name)
+    if sections[0] == "powder":
+        return next(s for s in scene.powder if s.material == sections[1])[name]
+    return getattr(scene, sections[0])[name]
+
+
+def _units(axis: _AxisSpec) -> str | None:
+    if axis.field is None or axis.field.kind in (str, bool):
+        return None
+    return axis.field.unit or "1"  # a whole number (numerics.particles) is a count
+
+
+def _axes(groups, names, built) -> tuple[Axis, ...]:
+    values: dict[str, dict[int, object]] = {}
+    for point, scenes in built:
+        for axis, index in point:
+            values.setdefault(axis.path, {})[index] = _coordinate(scenes[0], axis, axis.raw[index])
+    return tuple(
+        Axis(name=names[axis.path], path=axis.path,
+             values=tuple(values[axis.path][i] for i in range(len(axis.raw))),
+             labels=tuple(_label(raw) for raw in axis.raw), units=_units(axis), group=axis.group)
+        for group in groups for axis in group
+    )
+
+
+def _entries(point: _Point, scenes, names) -> list[SceneEntry]:
+    coords = {names[axis.path]: _coordinate(scenes[0], axis, axis.raw[i]) for axis, i in point}
+    labels = {names[axis.path]: _label(axis.raw[i]) for axis, i in point}
+    return [SceneEntry(id=scene.digest(), scene=scene, coords=dict(coords),
+                       replicate=scene.replicate, labels=dict(labels))
+            for scene in scenes]
