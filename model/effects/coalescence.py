@@ -19,8 +19,7 @@ import numpy as np
 from model.appendix_a import PLASTIC_COMPLIANCE_RATIO, hertz_compliance
 from model.contact import centre_approach, contact_radius
 from model.effects.base import Process, Var
-from model.effects.common import is_ductile, radius, strength
-from model.geometry import semi_axes
+from model.effects.common import is_ductile, strength
 from model.welding import (
     elastic_recovery_force,
     interface_dispersoid_fraction,
@@ -64,42 +63,50 @@ class Coalescence(Process):
             return
         engine, pop = self.engine, self.engine.pop
         both = ctx.slots[: 2 * pairs]
-        hardness = pop["hardness"][both]
-        volume = pop.volume[both]
-        rad = radius(volume)
-        _, major = semi_axes(rad, pop["shape"][both])
+        hardness, volume = pop["hardness"][both], pop.volume[both]
+        rad = ctx.values["radius"][: 2 * pairs]
+        major = rad / np.cbrt(pop["shape"][both])  # c = R_p f^(-1/3), Eq. 18
         exposed = pop["exposed_fraction"][both]
-        sigma = self._pair_values(ctx, strength(ctx, pop["hardness"][ctx.slots], is_ductile(ctx)), pairs)
-        delta = self._pair_values(ctx, self.compliance_factor * hertz_compliance(
+        sigma = self._members(strength(ctx, pop["hardness"][ctx.slots], is_ductile(ctx)), pairs)
+        delta = self._members(self.compliance_factor * hertz_compliance(
             ctx.mix("elastic_modulus"), ctx.mix("poisson_ratio")), pairs)
-        dispersoid = self._pair_values(ctx, ctx.values.get("dispersoid_fraction", 0.0), pairs)
-        tan_theta = ctx.first(np.broadcast_to(ctx.values.get("tan_theta", 0.0), ctx.slots.shape))
+        first, second = slice(0, pairs), slice(pairs, 2 * pairs)
 
-        first, second = np.arange(pairs), np.arange(pairs, 2 * pairs)
-        a_softer = hardness[first] <= hardness[second]
-        soft = np.where(a_softer, first, second)
-        hard = np.where(a_softer, second, first)
-        encapsulate = (self._encapsulation_pairs(hardness, volume, soft, hard) if self.aba
-                       else np.zeros(pairs, dtype=bool))
-        attempt = (encapsulate | self.aa) & ~ctx.first(ctx.fractured) & ~ctx.second(ctx.fractured)
-
-        # A-A: contact of the smaller particle; A-B-A: the hard particle inside the soft one.
-        small = np.where(volume[first] <= volume[second], first, second)
-        inner = np.where(encapsulate, hard, small)
+        # A-A: contact of the smaller particle (r_p = its c, R_p = its radius).
+        smaller = np.where(volume[first] <= volume[second], np.arange(pairs), np.arange(pairs, 2 * pairs))
+        inner = smaller
+        x1, x2 = exposed[first], exposed[second]
+        weld_strength = np.minimum(sigma[first], sigma[second])
+        pair_hardness = 0.5 * (hardness[first] + hardness[second])
+        pair_delta = 0.5 * (delta[first] + delta[second])
+        shares = self._dispersoid_shares(ctx, pairs)
+        attempt = ~ctx.first(ctx.fractured) & ~ctx.second(ctx.fractured)
+        encapsulate = None
+        if self.aba:
+            # A-B-A: the hard particle inside the soft one; the soft metal bonds to itself.
+            soft = np.where(hardness[first] <= hardness[second], np.arange(pairs), np.arange(pairs, 2 * pairs))
+            hard = np.where(soft < pairs, soft + pairs, soft - pairs)
+            encapsulate = self._encapsulation_pairs(hardness, volume, soft, hard)
+            inner = np.where(encapsulate, hard, smaller)
+            x1 = np.where(encapsulate, exposed[soft], x1)
+            x2 = np.where(encapsulate, exposed[soft], x2)
+            weld_strength = np.where(encapsulate, sigma[soft], weld_strength)
+            pair_hardness = np.where(encapsulate, hardness[hard], pair_hardness)
+            pair_delta = np.where(encapsulate, delta[hard], pair_delta)
+            if shares is not None:
+                dispersoid = self._members(ctx.values["dispersoid_fraction"], pairs)
+                shares = np.where(encapsulate, interface_dispersoid_fraction(dispersoid[soft], dispersoid[soft]),
+                                  shares)
+            attempt &= encapsulate | self.aa
+        elif not self.aa:
+            return
         plastic_radius = major[inner]
         if self.zone:
             plastic_radius = np.minimum(plastic_radius, self._plastic_zone(ctx)[:pairs])
-        x1 = np.where(encapsulate, exposed[soft], exposed[first])
-        x2 = np.where(encapsulate, exposed[soft], exposed[second])
-        weld_strength = np.where(encapsulate, sigma[soft], np.minimum(sigma[first], sigma[second]))
-        pair_hardness = np.where(encapsulate, hardness[hard], 0.5 * (hardness[first] + hardness[second]))
-        pair_delta = np.where(encapsulate, delta[hard], 0.5 * (delta[first] + delta[second]))
         # Dispersoids obstruct only where clean metal meets clean metal: the term of Eqs. 5
         # and 7 is the dispersoid share of the interface times the matching fraction J x1 x2.
-        # A-B-A: the soft metal closes over the hard particle, so both faces are the soft one's.
-        shares = np.where(encapsulate, interface_dispersoid_fraction(dispersoid[soft], dispersoid[soft]),
-                          interface_dispersoid_fraction(dispersoid[first], dispersoid[second]))
-        covered = self.matching * x1 * x2 * shares
+        covered = 0.0 if shares is None else self.matching * x1 * x2 * shares
+        tan_theta = ctx.first(ctx.values["tan_theta"]) if "tan_theta" in ctx.values else 0.0
 
         area = weld_area(plastic_radius, x1, x2, covered, self.matching)
         if self.count_blocked:
@@ -111,16 +118,25 @@ class Coalescence(Process):
         welded = np.flatnonzero(holds & attempt & (area.value > 0.0))
         if welded.size == 0:
             return
+        if encapsulate is None:
+            engine.weld(ctx, welded, welded + pairs, np.zeros(welded.size, dtype=bool))
+            return
         enc = encapsulate[welded]
-        engine.weld(ctx, np.where(enc, soft[welded], first[welded]),
-                    np.where(enc, hard[welded], second[welded]), enc)
+        engine.weld(ctx, np.where(enc, soft[welded], welded), np.where(enc, hard[welded], welded + pairs), enc)
 
     def _encapsulation_pairs(self, hardness, volume, soft, hard):
         """A-B-A pairs: the hard particle is much harder than the soft one, and smaller."""
         return (hardness[hard] > self.ratio * hardness[soft]) & (volume[hard] < volume[soft])
 
+    def _dispersoid_shares(self, ctx, pairs):
+        """Share of each A-A interface covered by dispersoids from either face (None: no dispersoids)."""
+        if "dispersoid_fraction" not in ctx.values:
+            return None
+        dispersoid = self._members(ctx.values["dispersoid_fraction"], pairs)
+        return interface_dispersoid_fraction(dispersoid[:pairs], dispersoid[pairs:])
+
     @staticmethod
-    def _pair_values(ctx, values, pairs):
+    def _members(values, pairs):
         """A per-caught-particle value (or one scalar for all) for the 2 * pairs pair members."""
         values = np.asarray(values, dtype=float)
         return np.full(2 * pairs, float(values)) if values.ndim == 0 else values[: 2 * pairs]

@@ -5,7 +5,7 @@ import numpy as np
 from model.appendix_a import PLASTIC_COMPLIANCE_RATIO, compression_duration, plastic_stage_frequency
 from model.contact import centre_approach, coating_strain
 from model.effects.base import Counter, Process
-from model.effects.common import is_ductile
+from model.effects.common import is_ductile, radius
 from model.geometry import shape_after_strain
 
 
@@ -21,7 +21,7 @@ class Deformation(Process):
     """
 
     reads = ("hardness", "shape", "position", "approach_factor", "tan_theta")
-    writes = ("shape", "strain")
+    writes = ("shape", "strain", "radius")
     counters = {
         "validity_approach_reaches_coating": Counter(
             "particle-impacts whose approach (Eq. 1) reached 95 % of the coating thickness; "
@@ -50,6 +50,8 @@ class Deformation(Process):
         alpha = factor * np.maximum(own - ctx.values["position"] * zone, 0.0)
         strain = coating_strain(alpha, mill.coating_thickness, self.max_strain)
         ctx.values["strain"] = strain.value
+        # Volumes do not change until the events at the end of the step: one radius for all.
+        ctx.values["radius"] = radius(pop.volume[slots])
         engine.count("validity_approach_reaches_coating", strain.clamped)
         engine.count("validity_media_hardness_reached", hardness >= mill.media_hardness)
         tan_theta = ctx.values.get("tan_theta", 0.0)

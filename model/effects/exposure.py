@@ -27,7 +27,7 @@ class Exposure(Process):
 
     def impact(self, ctx):
         pop, slots = self.engine.pop, ctx.slots
-        area = surface_area(radius(pop.volume[slots]), pop["shape"][slots]).value
+        area = surface_area(ctx.values["radius"], pop["shape"][slots]).value
         before = pop["exposed_fraction"][slots]
         ctx.values["exposure_before"] = before  # Z_(i-1) of Eq. 10
         # "impact": the surface before this impact counts as covered (Section V's S_i).

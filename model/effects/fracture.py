@@ -3,7 +3,7 @@
 import numpy as np
 
 from model.effects.base import Counter, Process, Var
-from model.effects.common import is_ductile, radius, strength
+from model.effects.common import is_ductile, strength
 from model.fracture import (
     brittle_critical_strain,
     comminution_parameter,
@@ -53,7 +53,7 @@ class Fracture(Process):
         log_ac = log_critical_crack_length(ctx.mix("critical_j"), ctx.mix("strength_coefficient"),
                                            ctx.mix("hardening_exponent"),
                                            strength(ctx, pop["hardness"][slots], ductile))
-        log_q = comminution_parameter(log_ac, radius(pop.volume[slots]), pop["shape"][slots])
+        log_q = comminution_parameter(log_ac, ctx.values["radius"], pop["shape"][slots])
         decision = forging_fracture(log_q, ctx.mix("critical_strain"), np.where(ductile, accumulated, strain))
         engine.count("validity_below_comminution_limit", decision.clamped)
         fractured = np.flatnonzero(decision.value)

@@ -4,8 +4,8 @@ import numpy as np
 
 from model.effects.base import Process, Var
 from model.effects.common import radius
-from model.weighted import weighted_mean
 from model.geometry import semi_axes
+from model.weighted import weighted_mean
 
 
 class Lamellae(Process):
