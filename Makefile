@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: test test-slow bench lint clean
+.PHONY: test test-slow bench lint clean accuracy campaign
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -20,6 +20,12 @@ test-slow: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks
+
+accuracy: $(STAMP)
+	$(BIN)/masweep accuracy campaigns/cu-spex.toml --out results/accuracy
+
+campaign: $(STAMP)
+	$(BIN)/masweep run campaigns/cu-spex.toml
 
 lint: $(STAMP)
 	$(BIN)/ruff check model sweep tests benchmarks

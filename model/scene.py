@@ -65,10 +65,15 @@ class Params(Mapping):
         return len(self._values)
 
     def __getattr__(self, name):
+        if name.startswith("_"):  # e.g. while unpickling, before _values exists
+            raise AttributeError(name)
         try:
             return self._values[name]
         except KeyError:
             raise AttributeError(name) from None
+
+    def __reduce__(self):
+        return (Params, (self._values,))
 
     def __repr__(self):
         return f"Params({self._values!r})"

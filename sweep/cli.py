@@ -1,7 +1,8 @@
 """Entry point of the `masweep` console script: the app with every command registered."""
 
 from sweep.app import app
-from sweep.commands import collision  # noqa: F401  (registers its command)
+from sweep.commands import campaign, collision, run  # noqa: F401  (importing registers commands)
+from sweep.commands import accuracy  # noqa: F401  (registers `masweep accuracy`)
 
 __all__ = ["app"]
 

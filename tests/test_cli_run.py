@@ -8,7 +8,7 @@ from test_execute import BASE, VELOCITY_BY_RADIUS, fail_on_large_particles, make
 from typer.testing import CliRunner
 
 import sweep.commands.run as command
-from sweep import execute
+from sweep import execute, store
 from sweep.cli import app
 
 REPO = Path(__file__).resolve().parents[1]
@@ -46,8 +46,11 @@ def test_run_lists_the_scenes_that_left_the_domain(tmp_path):
 
 def test_run_exits_1_when_a_scene_fails_and_says_which(tmp_path, monkeypatch):
     path = campaign_file(tmp_path)
-    monkeypatch.setattr(command.execute, "run_campaign", functools.partial(
-        execute.run_campaign, runner=fail_on_large_particles))
+    monkeypatch.setattr(
+        command.execute,
+        "run_campaign",
+        functools.partial(execute.run_campaign, runner=fail_on_large_particles),
+    )
     result = invoke("run", path, "--out", tmp_path, "--scheduler", "threads")
     assert result.exit_code == 1, result.output
     assert "2 done (2 computed, 0 reused), 2 failed" in result.stdout
@@ -60,12 +63,16 @@ def test_run_exits_1_when_a_scene_fails_and_says_which(tmp_path, monkeypatch):
     assert "particle_radius=50 um" in status.stdout and "injected failure" in status.stdout
 
 
-@pytest.mark.parametrize("options", [
-    ["--scheduler", "bogus"],
-    ["--scheduler", "tcp://127.0.0.1:9"],
-    ["--workers", "0"],
-    ["--workers", "many"],
-], ids=["unknown-scheduler", "unreachable-scheduler", "no-workers", "workers-not-a-number"])
+@pytest.mark.parametrize(
+    "options",
+    [
+        ["--scheduler", "bogus"],
+        ["--scheduler", "tcp://127.0.0.1:9"],
+        ["--workers", "0"],
+        ["--workers", "many"],
+    ],
+    ids=["unknown-scheduler", "unreachable-scheduler", "no-workers", "workers-not-a-number"],
+)
 def test_bad_options_exit_2_and_create_nothing(tmp_path, monkeypatch, options):
     monkeypatch.setattr(execute, "CONNECT_TIMEOUT", "1s")
     path = campaign_file(tmp_path)
@@ -73,6 +80,19 @@ def test_bad_options_exit_2_and_create_nothing(tmp_path, monkeypatch, options):
     assert result.exit_code == 2, result.output
     assert "Traceback" not in result.output
     assert not (tmp_path / "out").exists()
+
+
+def test_an_out_that_is_a_file_exits_2(tmp_path):
+    (tmp_path / "out").write_text("")
+    result = invoke("run", campaign_file(tmp_path), "--out", tmp_path / "out")
+    assert result.exit_code == 2 and "is not a folder" in result.stderr
+
+
+def test_a_second_run_on_a_busy_campaign_folder_exits_2(tmp_path):
+    path = campaign_file(tmp_path)
+    with store.Store(tmp_path / "out" / "tiny").prepare(recompute=[]):
+        result = invoke("run", path, "--out", tmp_path / "out", "--scheduler", "synchronous")
+    assert result.exit_code == 2 and "another masweep run is using" in result.stderr
 
 
 def test_a_bad_campaign_is_one_line_exit_2_and_creates_nothing(tmp_path):
@@ -87,8 +107,9 @@ def test_a_bad_campaign_is_one_line_exit_2_and_creates_nothing(tmp_path):
 
 
 def test_the_smoke_campaign_runs(tmp_path):
-    result = invoke("run", REPO / "campaigns" / "smoke.toml", "--out", tmp_path,
-                    "--scheduler", "synchronous")
+    result = invoke(
+        "run", REPO / "campaigns" / "smoke.toml", "--out", tmp_path, "--scheduler", "synchronous"
+    )
     assert result.exit_code == 0, result.output
     assert "smoke: 4 scenes, 4 done" in result.stdout
 
@@ -116,14 +137,27 @@ def test_status_of_a_folder_without_a_run_exits_2(tmp_path):
 
 @pytest.mark.parametrize("which", ["campaign", "scene"])
 def test_show_summarises_a_file(finished_run, which):
-    path = finished_run / "campaign.nc" if which == "campaign" else next(
-        (finished_run / "scenes").glob("*.nc"))
+    path = (
+        finished_run / "campaign.nc"
+        if which == "campaign"
+        else next((finished_run / "scenes").glob("*.nc"))
+    )
     result = invoke("show", path)
     assert result.exit_code == 0, result.output
-    for text in ("time=6, species=1", "Coordinates:", "  time (time) [s]: milling time",
-                 "Variables:", "[m]: volume-weighted median particle diameter", "Final values:",
-                 "d50 = ", " m, hardness_mean = ", " Pa, shape_factor_mean = ", "Validity:",
-                 "validity_approach_reaches_coating [domain]: final ", "[information]"):
+    for text in (
+        "time=6, species=1",
+        "Coordinates:",
+        "  time (time) [s]: milling time",
+        "Variables:",
+        "[m]: volume-weighted median particle diameter",
+        "Final values:",
+        "d50 = ",
+        " m, hardness_mean = ",
+        " Pa, shape_factor_mean = ",
+        "Validity:",
+        "validity_approach_reaches_coating [domain]: final ",
+        "[information]",
+    ):
         assert text in result.stdout, text
     if which == "campaign":
         assert "(impact_velocity, particle_radius, time) [m]" in result.stdout
@@ -141,9 +175,12 @@ def test_plot_writes_figures_and_prints_their_paths(finished_run, tmp_path):
     result = invoke("plot", finished_run / "campaign.nc", "--out", tmp_path / "figures")
     assert result.exit_code == 0, result.output
     paths = [Path(line) for line in result.stdout.split()]
-    assert {p.name for p in paths} == {"campaign_d50.png", "campaign_hardness_mean.png",
-                                       "campaign_shape_factor_mean.png",
-                                       "campaign_final_d50_map.png"}
+    assert {p.name for p in paths} == {
+        "campaign_d50.png",
+        "campaign_hardness_mean.png",
+        "campaign_shape_factor_mean.png",
+        "campaign_final_d50_map.png",
+    }
     assert all(p.stat().st_size > 1000 and p.read_bytes()[:4] == b"\x89PNG" for p in paths)
     scene = next((finished_run / "scenes").glob("*.nc"))
     result = invoke("plot", scene)

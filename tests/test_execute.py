@@ -23,21 +23,39 @@ BASE = {
     "powder": [{"material": "Cu", "particle_radius": "25 um"}],
 }
 
-VELOCITY_BY_RADIUS = {"mill.impact_velocity": ["2 m/s", "4 m/s"],
-                      "powder.Cu.particle_radius": ["25 um", "50 um"]}
+VELOCITY_BY_RADIUS = {
+    "mill.impact_velocity": ["2 m/s", "4 m/s"],
+    "powder.Cu.particle_radius": ["25 um", "50 um"],
+}
 
 
-def make_campaign(folder: Path, sweep: dict[str, list], *, name="tiny", base=None,
-                  replicates=1, zipped=False, seed=1) -> Campaign:
+def make_campaign(
+    folder: Path,
+    sweep: dict[str, list],
+    *,
+    name="tiny",
+    base=None,
+    replicates=1,
+    zipped=False,
+    seed=1,
+) -> Campaign:
     """Write folder/<name>.toml sweeping `sweep` (path -> values as written) and load it.
 
     Factorial, or every axis in one [[sweep.together]] table if `zipped`; an `effects`
     value is written '+'-joined ("deformation+hardening").
     """
-    sweep = {path: [v.split("+") if path == "effects" else v for v in values]
-             for path, values in sweep.items()}
-    lines = ["[campaign]", f"name = {json.dumps(name)}", f"seed = {seed}",
-             f"replicates = {replicates}", "", *_toml_tables("scene", base or BASE)]
+    sweep = {
+        path: [v.split("+") if path == "effects" else v for v in values]
+        for path, values in sweep.items()
+    }
+    lines = [
+        "[campaign]",
+        f"name = {json.dumps(name)}",
+        f"seed = {seed}",
+        f"replicates = {replicates}",
+        "",
+        *_toml_tables("scene", base or BASE),
+    ]
     if sweep:
         lines += ["[[sweep.together]]" if zipped else "[sweep]"]
         lines += [f"{json.dumps(path)} = {json.dumps(values)}" for path, values in sweep.items()]
@@ -48,12 +66,16 @@ def make_campaign(folder: Path, sweep: dict[str, list], *, name="tiny", base=Non
 
 def _toml_tables(name: str, table: dict) -> list[str]:
     """A table of scalars, sub-tables and arrays of tables (the [scene] shape) as TOML."""
+
     def is_table_array(value):
         return isinstance(value, list) and bool(value) and isinstance(value[0], dict)
 
     lines = [f"[{name}]"]
-    lines += [f"{key} = {json.dumps(value)}" for key, value in table.items()
-              if not isinstance(value, dict) and not is_table_array(value)]
+    lines += [
+        f"{key} = {json.dumps(value)}"
+        for key, value in table.items()
+        if not isinstance(value, dict) and not is_table_array(value)
+    ]
     for key, value in table.items():
         if isinstance(value, dict):
             lines += _toml_tables(f"{name}.{key}", value)
@@ -71,7 +93,10 @@ def without_run_attrs(ds: xr.Dataset) -> xr.Dataset:
 
 
 def scene_datasets(root: Path) -> dict[str, xr.Dataset]:
-    return {p.stem: without_run_attrs(store.load_netcdf(p)) for p in sorted((root / "scenes").glob("*.nc"))}
+    return {
+        p.stem: without_run_attrs(store.load_netcdf(p))
+        for p in sorted((root / "scenes").glob("*.nc"))
+    }
 
 
 # --- identical results ------------------------------------------------------------------
@@ -81,25 +106,44 @@ def scene_datasets(root: Path) -> dict[str, xr.Dataset]:
 def tcp_cluster():
     from distributed import LocalCluster
 
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=":0") as cluster:
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
+    ) as cluster:
         yield cluster.scheduler_address
 
 
+TWO_SPECIES = {
+    **BASE,
+    "powder": [
+        {"material": "Cu", "volume_fraction": 0.7, "particle_radius": "25 um"},
+        {"material": "Nb", "volume_fraction": 0.3, "particle_radius": "25 um"},
+    ],
+}
+
+
 def test_every_scheduler_and_worker_count_gives_identical_results(tmp_path, tcp_cluster):
-    campaign = make_campaign(tmp_path, VELOCITY_BY_RADIUS, replicates=2)  # 8 scenes
-    runs = {"synchronous": ("synchronous", 1), "threads-2": ("threads", 2),
-            "processes-1": ("processes", 1), "processes-2": ("processes", 2),
-            "tcp": (tcp_cluster, None)}
+    # two species: the engine's mixing goes through matrix products, where a BLAS could
+    # differ between a worker process and this one
+    campaign = make_campaign(
+        tmp_path, {"mill.impact_velocity": ["2 m/s", "4 m/s"]}, base=TWO_SPECIES, replicates=4
+    )  # 8 scenes
+    runs = {
+        "synchronous": ("synchronous", 1),
+        "threads-2": ("threads", 2),
+        "processes-1": ("processes", 1),
+        "processes-2": ("processes", 2),
+        "tcp": (tcp_cluster, None),
+    }
     results = {}
     for label, (scheduler, workers) in runs.items():
-        report = execute.run_campaign(campaign, tmp_path / label, scheduler=scheduler,
-                                      workers=workers)
+        report = execute.run_campaign(
+            campaign, tmp_path / label, scheduler=scheduler, workers=workers
+        )
         assert not report.failed and len(report.done) == 8
         results[label] = (store.open_campaign(report.store.root), scene_datasets(report.store.root))
     reference, reference_scenes = results.pop("synchronous")
-    assert set(reference.dims) >= {"impact_velocity", "particle_radius", "replicate", "time"}
-    for label, (combined, scenes) in results.items():
+    assert set(reference.dims) == {"impact_velocity", "replicate", "time", "species", "size_bin"}
+    for combined, scenes in results.values():
         xr.testing.assert_identical(combined, reference)
         assert scenes.keys() == reference_scenes.keys()
         for scene_id, ds in scenes.items():
@@ -111,10 +155,12 @@ def test_results_do_not_depend_on_completion_order(tmp_path):
     campaign = make_campaign(tmp_path, VELOCITY_BY_RADIUS)
     forward = execute.run_campaign(campaign, tmp_path / "forward", scheduler="synchronous")
     reversed_campaign = dataclasses.replace(campaign, scenes=campaign.scenes[::-1])
-    backward = execute.run_campaign(reversed_campaign, tmp_path / "backward",
-                                    scheduler="synchronous")
-    xr.testing.assert_identical(store.open_campaign(forward.store.root),
-                                store.open_campaign(backward.store.root))
+    backward = execute.run_campaign(
+        reversed_campaign, tmp_path / "backward", scheduler="synchronous"
+    )
+    xr.testing.assert_identical(
+        store.open_campaign(forward.store.root), store.open_campaign(backward.store.root)
+    )
 
 
 # --- failures ---------------------------------------------------------------------------
@@ -131,8 +177,9 @@ def fail_on_large_particles(scene):
 
 def test_a_failing_scene_is_recorded_and_the_others_complete(tmp_path):
     campaign = make_campaign(tmp_path, VELOCITY_BY_RADIUS)
-    report = execute.run_campaign(campaign, tmp_path, scheduler="threads", workers=2,
-                                  runner=fail_on_large_particles)
+    report = execute.run_campaign(
+        campaign, tmp_path, scheduler="threads", workers=2, runner=fail_on_large_particles
+    )
     assert len(report.failed) == 2 and len(report.done) == 2
     rows = {row["id"]: row for row in store.read_index(report.store.root)}
     for entry in campaign.scenes:
@@ -165,13 +212,15 @@ def die_once(scene):
 def test_a_dead_worker_loses_nothing(tmp_path, monkeypatch):
     monkeypatch.setenv("MASWEEP_TEST_MARKER", str(tmp_path / "died"))  # inherited by workers
     campaign = make_campaign(tmp_path, VELOCITY_BY_RADIUS)
-    report = execute.run_campaign(campaign, tmp_path / "out", scheduler="processes", workers=2,
-                                  runner=die_once)
+    report = execute.run_campaign(
+        campaign, tmp_path / "out", scheduler="processes", workers=2, runner=die_once
+    )
     assert (tmp_path / "died").exists()
     assert not report.failed and len(report.done) == 4
     reference = execute.run_campaign(campaign, tmp_path / "reference", scheduler="synchronous")
-    xr.testing.assert_identical(store.open_campaign(report.store.root),
-                                store.open_campaign(reference.store.root))
+    xr.testing.assert_identical(
+        store.open_campaign(report.store.root), store.open_campaign(reference.store.root)
+    )
 
 
 def test_bad_scheduler_and_workers_are_rejected_before_anything_is_created(tmp_path, monkeypatch):

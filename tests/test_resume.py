@@ -41,8 +41,15 @@ def campaign(tmp_path):
 def start_masweep(tmp_path, campaign, *options) -> subprocess.Popen:
     driver = tmp_path / "driver.py"
     driver.write_text(DRIVER)
-    command = [sys.executable, str(driver), "run", str(campaign.path), "--out",
-               str(tmp_path / "out"), *options]
+    command = [
+        sys.executable,
+        str(driver),
+        "run",
+        str(campaign.path),
+        "--out",
+        str(tmp_path / "out"),
+        *options,
+    ]
     return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
@@ -85,8 +92,10 @@ def test_an_interrupted_run_resumes_without_recomputing_finished_scenes(tmp_path
     assert not list(scenes_dir.glob(".*"))  # the stale temporary file is gone
 
     reference = execute.run_campaign(campaign, tmp_path / "reference", scheduler="synchronous")
-    xr.testing.assert_identical(store.open_campaign(tmp_path / "out" / campaign.name),
-                                store.open_campaign(reference.store.root))
+    xr.testing.assert_identical(
+        store.open_campaign(tmp_path / "out" / campaign.name),
+        store.open_campaign(reference.store.root),
+    )
     assert {row["status"] for row in store.read_index(tmp_path / "out" / campaign.name)} == {"done"}
 
 

@@ -74,9 +74,19 @@ def test_index_has_a_row_per_scene_with_axes_results_and_counters(tmp_path):
     rows = store.read_index(report.store.root)
     assert [row["id"] for row in rows] == [entry.id for entry in campaign.scenes]
     first = rows[0]
-    for column in ("replicate", "impact_velocity", "impact_velocity_label", "particle_radius",
-                   "particle_radius_label", "status", "wall_time_s", "d50_final",
-                   "hardness_mean_final", "shape_factor_mean_final", "error"):
+    for column in (
+        "replicate",
+        "impact_velocity",
+        "impact_velocity_label",
+        "particle_radius",
+        "particle_radius_label",
+        "status",
+        "wall_time_s",
+        "d50_final",
+        "hardness_mean_final",
+        "shape_factor_mean_final",
+        "error",
+    ):
         assert column in first
     assert any(column.startswith("validity_") for column in first)
     assert (first["impact_velocity"], first["impact_velocity_label"]) == ("2.0", "2 m/s")
@@ -91,8 +101,11 @@ def test_index_has_a_row_per_scene_with_axes_results_and_counters(tmp_path):
 def factorial(tmp_path_factory):
     """A factorial campaign with a numeric and a text axis and two replicates."""
     folder = tmp_path_factory.mktemp("factorial")
-    campaign = make_campaign(folder, {"mill.impact_velocity": ["2 m/s", "4 m/s"],
-                                      "physics.strength": ["flow", "annealed"]}, replicates=2)
+    campaign = make_campaign(
+        folder,
+        {"mill.impact_velocity": ["2 m/s", "4 m/s"], "physics.strength": ["flow", "annealed"]},
+        replicates=2,
+    )
     report = run(campaign, folder)
     return campaign, store.open_campaign(report.store.root), report.store
 
@@ -130,14 +143,20 @@ def test_scene_values_are_placed_by_their_coordinates(factorial, tmp_path):
     entry = campaign.scenes[5]
     scene = store.load_netcdf(store.Store(tmp_path).scene_path(entry.id)) if False else None
     del scene
-    position = ds.sel(impact_velocity=entry.coords["impact_velocity"],
-                      strength=entry.coords["strength"], replicate=entry.replicate)
+    position = ds.sel(
+        impact_velocity=entry.coords["impact_velocity"],
+        strength=entry.coords["strength"],
+        replicate=entry.replicate,
+    )
     assert str(position["scene_id"].values) == entry.id
 
 
 def test_zipped_campaign_with_swept_times_and_effects_aligns_with_nan(tmp_path):
-    campaign = make_campaign(tmp_path, {"milling_time": ["3 min", "5 min"],
-                                        "effects": [WITH_FRACTURE, WITHOUT_FRACTURE]}, zipped=True)
+    campaign = make_campaign(
+        tmp_path,
+        {"milling_time": ["3 min", "5 min"], "effects": [WITH_FRACTURE, WITHOUT_FRACTURE]},
+        zipped=True,
+    )
     report = run(campaign, tmp_path)
     ds = store.open_campaign(report.store.campaign_path)
     assert list(ds["d50"].dims) == ["scene", "time"]
