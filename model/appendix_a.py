@@ -54,7 +54,9 @@ def effective_tangent(impact_angle, C=PLASTIC_COMPLIANCE_RATIO, friction=np.inf)
     [0, pi/2], where cos(theta) >= 6e-17 in floating point, so the tangent stays finite.
     """
     theta = np.clip(np.asarray(impact_angle, dtype=float), 0.0, np.pi / 2)
-    return np.minimum(np.sin(theta) / np.cos(theta), friction / C)
+    tangent = np.minimum(np.sin(theta) / np.cos(theta), friction / C)
+    # Below 1e-150 the tangent is 0 to every digit of the results, and its square would underflow.
+    return np.where(tangent < 1e-150, 0.0, tangent)
 
 
 def normal_stress(r, contact_radius, normal):

@@ -49,9 +49,10 @@ def coating_strain(alpha, coating_thickness, max_strain=MAX_IMPACT_STRAIN):
     capped at `max_strain` and every capped element is reported in `clamped`.
     """
     ratio = np.maximum(np.asarray(alpha, dtype=float) / coating_thickness, 0.0)
-    limit = -np.expm1(-max_strain)  # 1 - e^-max_strain
+    limit = -np.expm1(-max_strain)  # 1 - e^-max_strain; rounds to 1 for max_strain > ~36
     clamped = ratio >= limit
-    return Clamped(-np.log1p(-np.minimum(ratio, limit)), clamped)
+    below = np.where(clamped, 0.0, ratio)
+    return Clamped(np.where(clamped, max_strain, -np.log1p(-below)), clamped)
 
 
 def strain_rate(strain, duration):

@@ -39,7 +39,6 @@ def to_si(text: str, unit: str) -> float:
         raise QuantityError(f"{text!r} has no unit; expected a quantity in {unit}")
     try:
         value = float(quantity.to(target).magnitude)
-        value = float(f"{value:.15g}")  # "100 um" is 1e-4 m exactly, not 9.999999999999999e-05
     except pint.DimensionalityError:
         raise QuantityError(
             f"{text!r} has units of {quantity.units:~} but a quantity in {unit} is expected"

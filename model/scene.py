@@ -316,6 +316,11 @@ def build_scene(spec: Mapping, *, seed: int = 0, replicate: int = 0,
         common_random_numbers=common_random_numbers,
         label=label,
     )
+    for species in scene.powder:
+        if species.hardness >= scene.mill.media_hardness:
+            raise ParameterError(f"{path}.powder.{species.material}.hardness",
+                                 "must be below the media hardness: the paper assumes media harder "
+                                 "than the powder")
     if scene.numerics.particles < len(scene.powder):
         raise ParameterError(f"{path}.numerics.particles",
                              f"must be at least the number of species ({len(scene.powder)})")

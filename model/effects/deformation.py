@@ -33,6 +33,9 @@ class Deformation(Process):
             "collision analysis does not apply", "domain"),
         "validity_shape_factor_floor": Counter(
             "particle-impacts that flattened a particle to the shape-factor floor (1e-6)", "domain"),
+        "validity_particle_thicker_than_coating": Counter(
+            "particle-impacts of particles thicker (2b) than the coating; Eq. 4 used their thickness",
+            "information"),
     }
 
     def allocate(self, engine):
@@ -48,11 +51,15 @@ class Deformation(Process):
         own = centre_approach(mill.impact_velocity, mill.ball_radius, mill.ball_density, hardness)
         factor = ctx.values.get("approach_factor", 1.0)
         alpha = factor * np.maximum(own - ctx.values["position"] * zone, 0.0)
-        strain = coating_strain(alpha, mill.coating_thickness, self.max_strain)
-        ctx.values["strain"] = strain.value
         # Volumes do not change until the events at the end of the step: one radius for all.
-        ctx.values["radius"] = radius(pop.volume[slots])
+        rad = ctx.values["radius"] = radius(pop.volume[slots])
+        # A particle thicker than the coating is the coating where it lies (Eq. 4 with its 2b).
+        thickness = 2.0 * rad * np.square(np.cbrt(pop["shape"][slots]))  # 2b, Eq. 18
+        thick = thickness > mill.coating_thickness
+        strain = coating_strain(alpha, np.maximum(thickness, mill.coating_thickness), self.max_strain)
+        ctx.values["strain"] = strain.value
         engine.count("validity_approach_reaches_coating", strain.clamped)
+        engine.count("validity_particle_thicker_than_coating", thick)
         engine.count("validity_media_hardness_reached", hardness >= mill.media_hardness)
         tan_theta = ctx.values.get("tan_theta", 0.0)
         frequency = plastic_stage_frequency(mill.ball_radius, mill.ball_density, ctx.coating_hardness,

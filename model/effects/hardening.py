@@ -65,7 +65,7 @@ class Hardening(Process):
         if engine.species < 2:
             return
         pop = engine.pop
-        held = pop.parcel_volume()[:, None] * pop["composition"]
+        held = pop.held_volume()[:, None] * pop["composition"]
         hardness = self.species_hardness(pop["species_strain"])
         total = np.sum(held, axis=0)
         out["species_hardness_mean"][k] = np.divide(np.sum(held * hardness, axis=0), total,

@@ -28,6 +28,6 @@ class Lamellae(Process):
 
     def record(self, engine, out, k):
         pop = engine.pop
-        held = pop.parcel_volume()
+        held = pop.held_volume()
         minor, _ = semi_axes(radius(pop.volume), pop["shape"])
         out["lamella_thickness"][k] = weighted_mean(2.0 * minor / pop["layers"], held)

@@ -1,4 +1,4 @@
-"""The milling-time scheme: a time-stepped Monte Carlo of a weighted particle population.
+"""The milling-time scheme: a time-stepped Monte Carlo of an equal-weight particle population.
 
 One time step of length dt (docs/model.md, "Milling-time scheme"):
 
@@ -25,7 +25,7 @@ from model.contact import centre_approach
 from model.effects import EFFECTS, process_classes
 from model.effects.base import Var
 from model.engine import statistics
-from model.engine.population import Population
+from model.engine.population import Population, mix
 from model.engine.streams import make_streams
 from model.geometry import fractured_shape, welded_shape
 from model.parameters import MATERIAL_FIELDS
@@ -37,13 +37,14 @@ SPECIES_PROPERTIES = tuple(MATERIAL_FIELDS)
 class StepContext:
     """What the processes of one time step share.
 
-    `slots` are the caught parcels, ordered [first members of caught pairs, their
+    `slots` are the caught particles, ordered [first members of caught pairs, their
     partners, caught singles]; `pairs` is the number of caught pairs.  Per-impact
     values (strain, exposure, ...) live in `values`, aligned with `slots`.
     """
 
-    def __init__(self, engine, t, dt, p, slots, pairs, key, position):
+    def __init__(self, engine, t, dt, p, slots, pairs, key, position, coating_hardness):
         self.engine = engine
+        self.coating_hardness = coating_hardness  # volume-weighted mean hardness of the powder
         self.key = key  # index of the random draws of each caught particle (shared in a pair)
         self.t = t
         self.dt = dt
@@ -112,7 +113,7 @@ class Engine:
         pop.allocate("hardness", self.props["hardness"][species], "engine")
         if self.species > 1:
             pop.allocate("composition", np.eye(self.species)[species], "engine")
-        self.total_volume = float(np.sum(pop.parcel_volume()))
+        self.total_volume = float(np.sum(pop.held_volume()))
         self.mean_density = scene.mill.powder_charge / self.total_volume
         return pop
 
@@ -180,8 +181,7 @@ class Engine:
         else:
             slots = key = np.flatnonzero(draw < p)
             pairs = 0
-        ctx = StepContext(self, t, dt, p, slots, pairs, key, draw[key] / p)
-        ctx.coating_hardness = coating_hardness
+        ctx = StepContext(self, t, dt, p, slots, pairs, key, draw[key] / p, coating_hardness)
         self.tally["impacts"] += self.pop.weight * len(slots)
         for process in self.processes:
             process.impact(ctx)
@@ -240,10 +240,9 @@ class Engine:
         pop.volume[into] = volume
         pop["shape"][into] = shape
         share = b["volume"] / volume
-        pop["hardness"][into] = (1.0 - share) * a["hardness"] + share * b["hardness"]
+        pop["hardness"][into] = mix(a["hardness"], b["hardness"], share)
         if "composition" in pop:
-            pop["composition"][into] = ((1.0 - share)[:, None] * a["composition"]
-                                        + share[:, None] * b["composition"])
+            pop["composition"][into] = mix(a["composition"], b["composition"], share[:, None])
 
     # --- output --------------------------------------------------------------------------
 
@@ -296,7 +295,7 @@ def _radius(volume):
 
 
 def _apportion(total: int, fractions) -> np.ndarray:
-    """Whole numbers of parcels per species, proportional to `fractions`, each at least 1."""
+    """Whole numbers of simulation particles per species, proportional to `fractions`, each at least 1."""
     raw = np.asarray(fractions) * total
     counts = np.maximum(np.floor(raw).astype(int), 1)
     while counts.sum() > total:

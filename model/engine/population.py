@@ -20,13 +20,20 @@ target/2 and 2 target (docs/model.md, "Population scheme"):
 
 import numpy as np
 
-#: Arrays whose merged value is the plain mean (per-particle amounts, equal weights);
-#: every other array is intensive and merges as the volume-weighted mean.
+#: Arrays holding per-particle amounts (they add in a merge); every other array is
+#: intensive and merges as the volume-weighted mean.
 EXTENSIVE = ("volume",)
+
+
+def mix(a, b, share):
+    """(1 - share) a + share b, kept between a and b (rounding could step outside)."""
+    mixed = (1.0 - share) * a + share * b
+    return np.clip(mixed, np.minimum(a, b), np.maximum(a, b))
 
 
 class Population:
     def __init__(self, size: int, species: int, weight: float):
+        self.merged_away = 0.0  # real particles lost to odd merges (see _merge_neighbours)
         self.n = size
         self.species = species
         self.weight = weight
@@ -103,31 +110,45 @@ class Population:
         self.n = keep_n
 
     def rescale(self, target: int, order_key) -> None:
-        """Keep n within [target/2, 2 target] by exact splitting or pairwise merging."""
-        if self.n <= target // 2 and self.n >= 1:
+        """Keep n within [target/2, 2 target] by exact splitting or merging neighbours."""
+        while 1 <= self.n <= target // 2:
             self.duplicate(np.arange(self.n))
             self.weight *= 0.5
-        elif self.n > 2 * target and self.n % 2 == 0:
+        while self.n > 2 * target:
             self._merge_neighbours(order_key())
 
     def _merge_neighbours(self, order) -> None:
+        """Merge neighbours in `order` pairwise into particles of double weight.
+
+        With an odd count the last three merge into one particle of double weight holding
+        all three volumes: mass stays exact, and the real particle count drops by one
+        weight (counted in `merged_away`), the one place where the count is not exact.
+        """
+        if self.n % 2:
+            *order, third = order
+            order = np.asarray(order)
+            self._absorb(order[-1], third)
+            self.merged_away += self.weight
         first, second = order[0::2], order[1::2]
+        self._absorb(first, second, mean=True)
+        self.remove(np.concatenate((second, [third])) if self.n % 2 else second)
+        self.weight *= 2.0
+
+    def _absorb(self, into, other, mean=False) -> None:
+        """Put the particles `other` into `into`: volumes added (or averaged, `mean`), species
+        volumes likewise, every other state the volume-weighted mean."""
         volume = self._arrays["volume"]
-        held_1, held_2 = volume[first], volume[second]
-        share = held_2 / (held_1 + held_2)
+        share = volume[other] / (volume[into] + volume[other])
         for name, array in self._arrays.items():
             if name in EXTENSIVE:
-                array[first] = 0.5 * (array[first] + array[second])
-            elif name == "composition":  # species volumes per particle, as fractions
-                array[first] = (1.0 - share)[:, None] * array[first] + share[:, None] * array[second]
-            else:
-                weight = share.reshape((-1,) + (1,) * (array.ndim - 1))
-                array[first] = (1.0 - weight) * array[first] + weight * array[second]
-        self.remove(second)
-        self.weight *= 2.0
+                total = array[into] + array[other]
+                array[into] = 0.5 * total if mean else total
+            else:  # composition (species volume fractions) and every intensive state
+                weight = np.reshape(share, np.shape(share) + (1,) * (array.ndim - 1))
+                array[into] = mix(array[into], array[other], weight)
 
     # --- totals ----------------------------------------------------------------------------
 
-    def parcel_volume(self) -> np.ndarray:
+    def held_volume(self) -> np.ndarray:
         """Powder volume each simulation particle holds, weight x V (m^3)."""
         return self.weight * self._arrays["volume"][: self.n]

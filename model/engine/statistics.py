@@ -34,16 +34,16 @@ def core_outputs(engine) -> dict[str, Var]:
 
 
 def species_mass(engine) -> np.ndarray:
-    """Powder mass of each species (kg), summed over the parcels."""
+    """Powder mass of each species (kg), summed over the simulation particles."""
     pop = engine.pop
-    held = pop.parcel_volume()
+    held = pop.held_volume()
     volume = pop["composition"].T @ held if "composition" in pop else np.array([np.sum(held)])
     return volume * engine.props["density"]
 
 
 def record_core(engine, out, k) -> None:
     pop = engine.pop
-    held = pop.parcel_volume()
+    held = pop.held_volume()
     radius = np.cbrt(0.75 / np.pi * pop.volume)
     diameter = 2.0 * radius
     out["d10"][k], out["d50"][k], out["d90"][k] = weighted_quantiles(diameter, held, [0.1, 0.5, 0.9])
