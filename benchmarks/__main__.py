@@ -1,15 +1,26 @@
-"""`make bench`: every benchmark, then one JSON line with the headline figures."""
+"""`make bench`: every benchmark, then one JSON line with the headline figures.
+
+Each benchmark measures its ratios side by side within one run, because these machines
+are noisy; absolute times are for orientation only.
+"""
 
 import json
 
-from benchmarks import engine_throughput
+from benchmarks import dask_overhead, engine_throughput, memory
 
 
 def main() -> None:
-    results = {"engine": engine_throughput.run()}
+    engine = engine_throughput.run()
+    print()
+    pool = dask_overhead.run()
+    print()
+    mem = memory.run()
     summary = {
-        "particle_impacts_per_second": results["engine"]["particle_impacts_per_second"],
-        "ratio_to_kernel": results["engine"]["ratio_to_kernel"],
+        "particle_impacts_per_second": engine["particle_impacts_per_second"],
+        "ratio_to_kernel": engine["ratio_to_kernel"],
+        "dask_overhead_ms_per_scene": pool["overhead_ms_per_scene"],
+        "parallel_efficiency_2_workers": pool["efficiency_2_workers"],
+        "memory_growth_over_run": mem["growth"],
     }
     print(json.dumps(summary))
 

@@ -39,6 +39,7 @@ def to_si(text: str, unit: str) -> float:
         raise QuantityError(f"{text!r} has no unit; expected a quantity in {unit}")
     try:
         value = float(quantity.to(target).magnitude)
+        value = float(f"{value:.15g}")  # "25 um" is 2.5e-05 m, not 2.4999999999999998e-05
     except pint.DimensionalityError:
         raise QuantityError(
             f"{text!r} has units of {quantity.units:~} but a quantity in {unit} is expected"

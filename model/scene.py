@@ -186,11 +186,26 @@ def _value(field_: Field, raw, path: str):
             value = presets.convert(field_, raw)
         except QuantityError as exc:
             raise ParameterError(path, str(exc)) from None
+    value = _snap_to_bounds(field_, value)
     problem = field_.check(value)
     if problem and field_.choices:
         problem += suggest(value, field_.choices)
     if problem:
         raise ParameterError(path, f"{problem} (got {raw!r})")
+    return value
+
+
+def _snap_to_bounds(field_: Field, value):
+    """A value a rounding error beyond an inclusive bound is the bound ("90 deg" parsed to 15
+    digits is a hair above pi/2)."""
+    if field_.kind is not float or not isinstance(value, float):
+        return value
+    close = (lambda bound: abs(value - bound) <= 1e-12 * max(abs(bound), 1e-300))
+    if field_.maximum is not None and value > field_.maximum and close(field_.maximum):
+        return float(field_.maximum)
+    low = field_.minimum
+    if low is not None and not field_.exclusive_minimum and value < low and close(low):
+        return float(low)
     return value
 
 

@@ -86,7 +86,7 @@ def run_scene_task(scene, scene_id: str, path: str, runner: Callable = run_scene
         ds = runner(scene)
         wall_time = time.perf_counter() - start
         ds.attrs["wall_time_s"] = wall_time
-        store.write_netcdf(ds, Path(path))
+        store.write_scene_netcdf(ds, Path(path))
         return store.summarise(ds, scene_id, wall_time)
     except Exception as exc:
         return store.failure(scene_id, exc, traceback.format_exc(), time.perf_counter() - start)

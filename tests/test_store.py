@@ -1,6 +1,7 @@
 """The store: atomic files, index.csv and the layout of the combined campaign.nc."""
 
 import numpy as np
+import xarray as xr
 import pytest
 from test_execute import BASE, VELOCITY_BY_RADIUS, make_campaign
 
@@ -178,3 +179,24 @@ def test_a_campaign_without_axes_combines_its_single_scene(tmp_path):
     ds = store.open_campaign(report.store.root)
     assert list(ds["d50"].dims) == ["time"]
     assert str(ds["scene_id"].values) == campaign.scenes[0].id
+
+
+def test_scene_files_read_back_identical(tmp_path):
+    """The direct netCDF4 writer of scene files loses nothing xarray would keep."""
+    from model.engine import run_scene
+    from model.scene import build_scene
+    from sweep.store import load_netcdf, write_scene_netcdf
+
+    scene = build_scene({
+        "milling_time": "2 min", "output_interval": "1 min",
+        "effects": ["deformation", "hardening", "welding", "fracture", "lamellae"],
+        "powder": [{"material": "Cu", "particle_radius": "25 um", "volume_fraction": 0.6},
+                   {"material": "Nb", "particle_radius": "25 um", "volume_fraction": 0.4}],
+        "numerics": {"particles": 32}}, seed=1)
+    ds = run_scene(scene)
+    path = tmp_path / "scene.nc"
+    write_scene_netcdf(ds, path)
+    back = load_netcdf(path)
+    xr.testing.assert_identical(back, ds)
+    assert back["validity_below_comminution_limit"].dtype == np.int64
+    assert set(back.coords) == set(ds.coords)
