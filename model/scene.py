@@ -200,7 +200,9 @@ def _snap_to_bounds(field_: Field, value):
     digits is a hair above pi/2)."""
     if field_.kind is not float or not isinstance(value, float):
         return value
-    close = (lambda bound: abs(value - bound) <= 1e-12 * max(abs(bound), 1e-300))
+    def close(bound):
+        return abs(value - bound) <= 1e-12 * max(abs(bound), 1e-300)
+
     if field_.maximum is not None and value > field_.maximum and close(field_.maximum):
         return float(field_.maximum)
     low = field_.minimum
