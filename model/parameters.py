@@ -136,4 +136,4 @@ PHYSICS_DEFAULTS = {
     "weld_region": "particle",
 }
 
-NUMERICS_DEFAULTS = {"particles": 4096, "catch_probability": 1.0}
+NUMERICS_DEFAULTS = {"particles": 4096, "catch_probability": 0.25}  # README, "Accuracy and cost"

@@ -15,4 +15,5 @@ def weighted_quantiles(values, weights, quantiles) -> np.ndarray:
 
 def weighted_mean(values, weights) -> float:
     """Weighted mean, kept within the range of `values` (rounding could step outside it)."""
-    return float(np.clip(np.dot(weights, values) / np.sum(weights), np.min(values), np.max(values)))
+    mean = np.sum(weights * values) / np.sum(weights)  # no BLAS call: its threads stall under load
+    return float(np.clip(mean, np.min(values), np.max(values)))

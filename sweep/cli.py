@@ -1,8 +1,7 @@
 """Entry point of the `masweep` console script: the app with every command registered."""
 
 from sweep.app import app
-from sweep.commands import campaign, collision, run  # noqa: F401  (importing registers commands)
-from sweep.commands import accuracy  # noqa: F401  (registers `masweep accuracy`)
+from sweep.commands import accuracy, campaign, collision, run  # noqa: F401  (importing registers commands)
 
 __all__ = ["app"]
 

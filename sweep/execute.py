@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from model.engine import run_scene
+from model.engine.engine import expected_cost
 from sweep import store
 from sweep.campaign import Campaign, SceneEntry
 from sweep.store import SceneSummary, Store
@@ -270,7 +271,9 @@ def run_campaign(
     scheduler, workers = parse_scheduler(scheduler), check_workers(workers)
     target = Store.for_campaign(out, campaign)
     reused = {} if fresh else target.finished(campaign)
-    todo = [scene_id for scene_id in store.unique_ids(campaign) if scene_id not in reused]
+    todo = _longest_first(
+        campaign, [scene_id for scene_id in store.unique_ids(campaign) if scene_id not in reused]
+    )
     clock = time.perf_counter()
     with open_executor(scheduler, workers) if todo else nullcontext() as executor:
         startup = time.perf_counter() - clock
@@ -315,6 +318,13 @@ def _execute(
     return RunReport(
         campaign, target, summaries, tuple(reused), tuple(todo), campaign_file, timings
     )
+
+
+def _longest_first(campaign: Campaign, ids: list[str]) -> list[str]:
+    """Submit the costliest scenes first so that the workers finish together (order of
+    submission never changes a result)."""
+    scenes = {entry.id: entry.scene for entry in campaign.scenes}
+    return sorted(ids, key=lambda scene_id: -expected_cost(scenes[scene_id]))
 
 
 def _tasks(campaign: Campaign, target: Store, todo: list[str], runner: Callable) -> dict:

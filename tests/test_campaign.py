@@ -318,7 +318,8 @@ def test_default_campaign_sweeps_around_table_a1():
     }
     scene = campaign.scenes[0].scene
     assert scene.effects == ("deformation", "hardening", "welding", "fracture")
-    assert scene.numerics.particles == 4096  # the engine default: the file does not set it
+    # the file sets cheaper numerics than the defaults, to run in under two minutes
+    assert (scene.numerics.particles, scene.numerics.catch_probability) == (512, 0.5)
     assert (scene.milling_time, scene.output_interval) == (8 * 3600.0, 300.0)
 
 

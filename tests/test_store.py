@@ -1,8 +1,8 @@
 """The store: atomic files, index.csv and the layout of the combined campaign.nc."""
 
 import numpy as np
-import xarray as xr
 import pytest
+import xarray as xr
 from test_execute import BASE, VELOCITY_BY_RADIUS, make_campaign
 
 from model import MODEL_VERSION

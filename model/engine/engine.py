@@ -122,26 +122,18 @@ class Engine:
         vector = self.props[name]
         if composition is None:
             return vector[0]
-        return composition @ vector
+        return np.sum(composition * vector, axis=1)  # not `@`: BLAS threads stall under load
 
     # --- the time loop -----------------------------------------------------------------
 
     def coating_hardness(self) -> float:
         """Volume-weighted mean hardness of the powder: the hardness of the coating."""
         pop = self.pop
-        return float(np.dot(pop.volume, pop["hardness"]) / np.sum(pop.volume))
+        return float(np.sum(pop.volume * pop["hardness"]) / np.sum(pop.volume))
 
     def catch_rate(self, coating_hardness: float) -> float:
-        """lambda (1/s): collisions per second times the share of the charge trapped in one.
-
-        Trapped powder per collision: the deformed zone of Eq. 1 (area pi R alpha0, the
-        zero of Eq. 1) times both coatings (2 h0) times the packing fraction.
-        """
-        mill = self.scene.mill
-        alpha0 = centre_approach(mill.impact_velocity, mill.ball_radius, mill.ball_density, coating_hardness)
-        trapped = (mill.packing_fraction * np.pi * mill.ball_radius * alpha0
-                   * 2.0 * mill.coating_thickness * self.mean_density)
-        return mill.collision_frequency * trapped / mill.powder_charge
+        """lambda (1/s) at the given coating hardness (see `catch_rate` below)."""
+        return catch_rate(self.scene.mill, coating_hardness, self.mean_density)
 
     def run(self) -> xr.Dataset:
         scene = self.scene
@@ -304,6 +296,32 @@ def _apportion(total: int, fractions) -> np.ndarray:
     for i in range(total - counts.sum()):
         counts[order[i % len(order)]] += 1
     return counts
+
+
+def catch_rate(mill, coating_hardness: float, powder_density: float) -> float:
+    """lambda (1/s): collisions per second times the share of the charge trapped in one.
+
+    Trapped powder per collision: the deformed zone of Eq. 1 (area pi R alpha0, the zero of
+    Eq. 1) times both coatings (2 h0) times the packing fraction (READING-NOTES 6).
+    """
+    alpha0 = centre_approach(mill.impact_velocity, mill.ball_radius, mill.ball_density, coating_hardness)
+    trapped = (mill.packing_fraction * np.pi * mill.ball_radius * alpha0
+               * 2.0 * mill.coating_thickness * powder_density)
+    return mill.collision_frequency * trapped / mill.powder_charge
+
+
+def expected_cost(scene) -> float:
+    """A relative cost of running `scene`, for ordering work (longest first).
+
+    Particle-impacts at the initial catch rate, plus the per-step overhead, which is worth
+    about 4000 particle-impacts (measured: benchmarks and the accuracy study).
+    """
+    fractions = np.array([s.volume_fraction for s in scene.powder])
+    hardness = float(np.dot(fractions, [s.hardness for s in scene.powder]))
+    density = float(np.dot(fractions, [s.density for s in scene.powder]))
+    impacts = catch_rate(scene.mill, hardness, density) * scene.milling_time
+    p = scene.numerics.catch_probability
+    return impacts * (scene.numerics.particles + 4000.0 / p)
 
 
 def output_times(milling_time: float, interval: float) -> np.ndarray:

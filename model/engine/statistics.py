@@ -37,7 +37,10 @@ def species_mass(engine) -> np.ndarray:
     """Powder mass of each species (kg), summed over the simulation particles."""
     pop = engine.pop
     held = pop.held_volume()
-    volume = pop["composition"].T @ held if "composition" in pop else np.array([np.sum(held)])
+    if "composition" in pop:
+        volume = np.sum(pop["composition"] * held[:, None], axis=0)
+    else:
+        volume = np.array([np.sum(held)])
     return volume * engine.props["density"]
 
 

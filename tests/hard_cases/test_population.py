@@ -21,6 +21,7 @@ def test_a_hundred_thousand_impacts_per_particle():
         interval="1 min",
         particles=32,
         mill={"collision_frequency": "2e7 1/s"},
+        numerics={"catch_probability": 1.0},  # one impact per particle per step
     )
     engine, ds = run_case(scene, domain={SHAPE_FLOOR})
     assert ds.impacts_per_particle.values[-1] > 1e5
@@ -90,6 +91,8 @@ def test_every_particle_fractures_at_every_impact():
         effects=["deformation", "hardening", "fracture"],
         time="1 min",
         interval="10 s",
+        # every particle impacted every step: the same number of impacts for all of them
+        numerics={"catch_probability": 1.0},
     )
     _, ds = run_case(scene, quiet={COMMINUTION})
     assert np.all(ds.fracture_probability.values[1:] == 1.0)
