@@ -120,26 +120,20 @@ def write_atomically(path: Path, write: Callable[[Path], None]) -> None:
     """Write `path` through `write(temporary)`, then rename: readers see old or new, never half.
 
     The temporary file lives in the same folder (a rename is only atomic within one file
-    system) and has a unique name, so concurrent writers of one scene never collide.
+    system) and has a unique name, so concurrent writers of one scene never collide.  The
+    rename alone survives Ctrl-C, kill -9 and dead workers (the operating system still
+    writes what the process wrote); files are not fsync'ed, which would cost about 5 ms a
+    scene, so after a power cut a file may be damaged: the next run opens every scene file
+    and recomputes one that does not open (Store.finished).
     """
     temporary = path.with_name(
         f".{path.name}.{os.getpid()}-{uuid.uuid4().hex[:8]}{TEMPORARY_SUFFIX}"
     )
     try:
         write(temporary)
-        _fsync(temporary)  # the data reach the disk before the name points at them
         os.replace(temporary, path)
     finally:
         temporary.unlink(missing_ok=True)
-    _fsync(path.parent)
-
-
-def _fsync(path: Path) -> None:
-    descriptor = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(descriptor)
-    finally:
-        os.close(descriptor)
 
 
 def write_netcdf(ds: xr.Dataset, path: Path) -> None:
@@ -163,6 +157,7 @@ def write_scene_netcdf(ds: xr.Dataset, path: Path) -> None:
     variable's `coordinates` attribute.  xarray reads the file back identical
     (tests/test_store.py).
     """
+
     def write(temporary: Path) -> None:
         with _NETCDF_LOCK, netCDF4.Dataset(temporary, "w", format="NETCDF4") as nc:
             for dim, size in ds.sizes.items():
