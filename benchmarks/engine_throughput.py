@@ -15,17 +15,33 @@ import numpy as np
 from model.engine import Engine
 from model.scene import build_scene
 
-TRANSCENDENTAL = ("exp", "expm1", "log", "log1p", "power", "sqrt", "cbrt", "sin", "cos", "tan", "arcsin")
+TRANSCENDENTAL = (
+    "exp",
+    "expm1",
+    "log",
+    "log1p",
+    "power",
+    "sqrt",
+    "cbrt",
+    "sin",
+    "cos",
+    "tan",
+    "arcsin",
+)
 
 
 def full_effect_cu_scene(particles: int, milling_time: str = "2 h"):
-    return build_scene({
-        "milling_time": milling_time, "output_interval": "10 min",
-        "effects": ["deformation", "hardening", "welding", "fracture", "lamellae"],
-        "mill": {"preset": "spex-8000"},
-        "powder": [{"material": "Cu", "particle_radius": "25 um", "hardness_law": "voce"}],
-        "numerics": {"particles": particles},
-    }, seed=1)
+    return build_scene(
+        {
+            "milling_time": milling_time,
+            "output_interval": "10 min",
+            "effects": ["deformation", "hardening", "welding", "fracture", "lamellae"],
+            "mill": {"preset": "spex-8000"},
+            "powder": [{"material": "Cu", "particle_radius": "25 um", "hardness_law": "voce"}],
+            "numerics": {"particles": particles},
+        },
+        seed=1,
+    )
 
 
 @contextlib.contextmanager
@@ -38,6 +54,7 @@ def counting_transcendentals():
         def counted(*args, **kwargs):
             counts["elements"] += int(np.size(args[0]))
             return function(*args, **kwargs)
+
         return counted
 
     for name, function in originals.items():
@@ -114,8 +131,12 @@ def run(particles: int = 4096) -> dict:
         "ratio_to_kernel": kernel / throughput,
     }
     print(f"engine: full-effect Cu scene, {particles} particles, one core")
-    print(f"  {throughput:.3g} particle-impacts/s "
-          f"({engine['transcendental_per_impact']:.1f} transcendental operations per particle-impact)")
-    print(f"  reference kernel ({operations} transcendental passes over {int(engine['mean_step_size'])} "
-          f"elements): {kernel:.3g} /s; ratio {result['ratio_to_kernel']:.1f}")
+    print(
+        f"  {throughput:.3g} particle-impacts/s "
+        f"({engine['transcendental_per_impact']:.1f} transcendental operations per particle-impact)"
+    )
+    print(
+        f"  reference kernel ({operations} transcendental passes over {int(engine['mean_step_size'])} "
+        f"elements): {kernel:.3g} /s; ratio {result['ratio_to_kernel']:.1f}"
+    )
     return result

@@ -85,22 +85,26 @@ def obliquity(tan_theta, C=PLASTIC_COMPLIANCE_RATIO):
     return 1.0 + 3.0 * C**2 * np.square(tan_theta)
 
 
-def effective_stress_profile(r, contact_radius, ball_radius, delta, tan_theta=0.0,
-                             C=PLASTIC_COMPLIANCE_RATIO):
+def effective_stress_profile(
+    r, contact_radius, ball_radius, delta, tan_theta=0.0, C=PLASTIC_COMPLIANCE_RATIO
+):
     """Eq. A8: sigma_e = (2 / (pi^2 R delta)) (a^2 - r^2)^(1/2) (1 + 3C^2 tan^2)^(1/2)."""
     inside = np.maximum(contact_radius**2 - np.square(r), 0.0)
-    return (2.0 / (np.pi**2 * ball_radius * delta) * np.sqrt(inside)
-            * np.sqrt(obliquity(tan_theta, C)))
+    return (
+        2.0 / (np.pi**2 * ball_radius * delta) * np.sqrt(inside) * np.sqrt(obliquity(tan_theta, C))
+    )
 
 
-def elastic_plastic_contact_radius(ball_radius, delta, hardness, tan_theta=0.0,
-                                   C=PLASTIC_COMPLIANCE_RATIO):
+def elastic_plastic_contact_radius(
+    ball_radius, delta, hardness, tan_theta=0.0, C=PLASTIC_COMPLIANCE_RATIO
+):
     """Eq. A9: a_ep = (pi^2 R delta H / 2) (1 + 3C^2 tan^2)^(-1/2), where sigma_e(0) = H."""
     return np.pi**2 * ball_radius * delta * hardness / 2.0 / np.sqrt(obliquity(tan_theta, C))
 
 
-def elastic_plastic_approach(ball_radius, delta, hardness, tan_theta=0.0,
-                             C=PLASTIC_COMPLIANCE_RATIO):
+def elastic_plastic_approach(
+    ball_radius, delta, hardness, tan_theta=0.0, C=PLASTIC_COMPLIANCE_RATIO
+):
     """Eq. A10: alpha_ep = (pi^4 R delta^2 H^2 / 2) (1 + 3C^2 tan^2)^(-1)."""
     return np.pi**4 * ball_radius * delta**2 * hardness**2 / 2.0 / obliquity(tan_theta, C)
 
@@ -131,8 +135,9 @@ def approach_offset(alpha, ball_radius, delta, hardness, tan_theta=0.0, C=PLASTI
     return alpha - np.pi**4 * ball_radius * delta**2 * hardness**2 / (6.0 * obliquity(tan_theta, C))
 
 
-def plastic_stage_stiffness(ball_radius, ball_mass, hardness, tan_theta=0.0,
-                            C=PLASTIC_COMPLIANCE_RATIO):
+def plastic_stage_stiffness(
+    ball_radius, ball_mass, hardness, tan_theta=0.0, C=PLASTIC_COMPLIANCE_RATIO
+):
     """Eq. A16: Q = pi R H / (M (1 + 3C^2 tan^2)^(1/2)) (1/s^2)."""
     return np.pi * ball_radius * hardness / (ball_mass * np.sqrt(obliquity(tan_theta, C)))
 
@@ -143,20 +148,25 @@ def plastic_stage_motion(t, amplitude, frequency, phase=0.0):
     Returns (beta, beta_dot, beta_ddot) = C1 (sin, k cos, -k^2 sin)(k t + C2).
     """
     arg = frequency * t + phase
-    return (amplitude * np.sin(arg),
-            amplitude * frequency * np.cos(arg),
-            -amplitude * frequency**2 * np.sin(arg))
+    return (
+        amplitude * np.sin(arg),
+        amplitude * frequency * np.cos(arg),
+        -amplitude * frequency**2 * np.sin(arg),
+    )
 
 
-def plastic_stage_frequency(ball_radius, ball_density, hardness, tan_theta=0.0,
-                            C=PLASTIC_COMPLIANCE_RATIO):
+def plastic_stage_frequency(
+    ball_radius, ball_density, hardness, tan_theta=0.0, C=PLASTIC_COMPLIANCE_RATIO
+):
     """Eq. A18 in the Table A1 reading: k = (1 / (2 D)) [3H / (rho_b (1+3C^2 tan^2)^(1/2))]^(1/2).
 
     D = 2R is the ball diameter and rho_b the ball density.  As printed (1/(2R), powder
     density) Eq. A18 gives half Table A1's duration; see docs/model.md.
     """
     diameter = 2.0 * ball_radius
-    return np.sqrt(3.0 * hardness / (ball_density * np.sqrt(obliquity(tan_theta, C)))) / (2.0 * diameter)
+    return np.sqrt(3.0 * hardness / (ball_density * np.sqrt(obliquity(tan_theta, C)))) / (
+        2.0 * diameter
+    )
 
 
 def compression_duration(frequency):

@@ -45,8 +45,13 @@ def log_j_integral(crack_length, stress, strength_coefficient, hardening_exponen
     for any hardening exponent.
     """
     m = 1.0 / np.asarray(hardening_exponent, dtype=float)
-    return (np.log(crack_length) + np.log(np.pi) + 0.5 * np.log(m)
-            - m * np.log(strength_coefficient) + (m + 1.0) * np.log(_SQRT3 * stress / 2.0))
+    return (
+        np.log(crack_length)
+        + np.log(np.pi)
+        + 0.5 * np.log(m)
+        - m * np.log(strength_coefficient)
+        + (m + 1.0) * np.log(_SQRT3 * stress / 2.0)
+    )
 
 
 def log_critical_crack_length(j_critical, strength_coefficient, hardening_exponent, strength):
@@ -56,13 +61,22 @@ def log_critical_crack_length(j_critical, strength_coefficient, hardening_expone
     n = 0.02 they overflow; the logarithm is finite throughout (READING-NOTES section 5).
     """
     m = 1.0 / np.asarray(hardening_exponent, dtype=float)
-    return (np.log(j_critical) + m * np.log(strength_coefficient) - np.log(np.pi) - 0.5 * np.log(m)
-            + (m + 1.0) * np.log(2.0 / (_SQRT3 * strength)))
+    return (
+        np.log(j_critical)
+        + m * np.log(strength_coefficient)
+        - np.log(np.pi)
+        - 0.5 * np.log(m)
+        + (m + 1.0) * np.log(2.0 / (_SQRT3 * strength))
+    )
 
 
-def critical_crack_length(j_critical, strength_coefficient, hardening_exponent, strength) -> Clamped:
+def critical_crack_length(
+    j_critical, strength_coefficient, hardening_exponent, strength
+) -> Clamped:
     """Eq. 15 (m).  Limited to [1e-300, 1e300] m; `clamped` marks values that were not finite."""
-    log_ac = log_critical_crack_length(j_critical, strength_coefficient, hardening_exponent, strength)
+    log_ac = log_critical_crack_length(
+        j_critical, strength_coefficient, hardening_exponent, strength
+    )
     bound = np.log(1e300)
     return Clamped(np.exp(np.clip(log_ac, -bound, bound)), np.abs(log_ac) > bound)
 
@@ -73,7 +87,9 @@ def comminution_parameter(log_crack_length, particle_radius, shape_factor):
     q >= 1 means the critical crack is longer than the particle (the comminution limit).
     Returned as ln q so that it is finite even where a_c is astronomically large.
     """
-    return 2.0 * (log_crack_length - np.log(2.0 * particle_radius)) + (2.0 / 3.0) * np.log(shape_factor)
+    return 2.0 * (log_crack_length - np.log(2.0 * particle_radius)) + (2.0 / 3.0) * np.log(
+        shape_factor
+    )
 
 
 def _one_minus_q(log_q):

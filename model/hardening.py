@@ -52,12 +52,21 @@ class HardnessLaw:
 
 
 HARDNESS_LAWS: dict[str, HardnessLaw] = {
-    "ludwik": HardnessLaw(ludwik_hardness, ("hardness", "strength_coefficient", "hardening_exponent"),
-                          "Eq. 3, H = H0 + 3 K eps^n (unbounded)", saturates=False),
-    "voce": HardnessLaw(voce_hardness, ("hardness", "saturation_hardness", "voce_strain"),
-                        "H = Hs - (Hs - H0) exp(-eps/eps_c) (saturating)", saturates=True),
-    "constant": HardnessLaw(constant_hardness, ("hardness",),
-                            "H = H0 (no work hardening)", saturates=True),
+    "ludwik": HardnessLaw(
+        ludwik_hardness,
+        ("hardness", "strength_coefficient", "hardening_exponent"),
+        "Eq. 3, H = H0 + 3 K eps^n (unbounded)",
+        saturates=False,
+    ),
+    "voce": HardnessLaw(
+        voce_hardness,
+        ("hardness", "saturation_hardness", "voce_strain"),
+        "H = Hs - (Hs - H0) exp(-eps/eps_c) (saturating)",
+        saturates=True,
+    ),
+    "constant": HardnessLaw(
+        constant_hardness, ("hardness",), "H = H0 (no work hardening)", saturates=True
+    ),
 }
 
 

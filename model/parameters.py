@@ -57,12 +57,25 @@ MILL_FIELDS: dict[str, Field] = {
     "collision_frequency": _positive("1/s", "ball-ball collisions per second in the whole mill"),
     "powder_charge": _positive("kg", "mass of powder in the mill"),
     "packing_fraction": _fraction("solid fraction of the powder coating"),
-    "friction_coefficient": Field("1", "ball-ball friction; limits the tangential force (Eq. A3)",
-                                  minimum=0.0, exclusive_minimum=False),
-    "impact_angle_distribution": Field(None, "how impact angles are drawn by `impact_angle`",
-                                       kind=str, choices=("isotropic", "fixed")),
-    "impact_angle": Field("rad", "impact angle when the distribution is 'fixed' (Eq. A1, theta)",
-                          minimum=0.0, maximum=math.pi / 2, exclusive_minimum=False),
+    "friction_coefficient": Field(
+        "1",
+        "ball-ball friction; limits the tangential force (Eq. A3)",
+        minimum=0.0,
+        exclusive_minimum=False,
+    ),
+    "impact_angle_distribution": Field(
+        None,
+        "how impact angles are drawn by `impact_angle`",
+        kind=str,
+        choices=("isotropic", "fixed"),
+    ),
+    "impact_angle": Field(
+        "rad",
+        "impact angle when the distribution is 'fixed' (Eq. A1, theta)",
+        minimum=0.0,
+        maximum=math.pi / 2,
+        exclusive_minimum=False,
+    ),
 }
 
 MATERIAL_FIELDS: dict[str, Field] = {
@@ -72,8 +85,9 @@ MATERIAL_FIELDS: dict[str, Field] = {
     "hardness": _positive("Pa", "initial (as-received) Vickers hardness (Eq. 3, H_v0)"),
     "tensile_strength": _positive("Pa", "annealed tensile strength (Eqs. 6, 15, sigma_u)"),
     "strength_coefficient": _positive("Pa", "strength coefficient (Eqs. 2, 15, K)"),
-    "hardening_exponent": Field("1", "work-hardening exponent (Eqs. 2, 15, n)",
-                                minimum=0.0, maximum=1.0),
+    "hardening_exponent": Field(
+        "1", "work-hardening exponent (Eqs. 2, 15, n)", minimum=0.0, maximum=1.0
+    ),
     "saturation_hardness": _positive("Pa", "saturation hardness of the voce law (H_s)"),
     "voce_strain": _positive("1", "characteristic strain of the voce law (eps_c)"),
     "fracture_strain": _positive("1", "tensile true fracture strain (Eqs. 12-13, eps_f)"),
@@ -92,29 +106,57 @@ SPECIES_FIELDS: dict[str, Field] = {
 }
 
 NUMERICS_FIELDS: dict[str, Field] = {
-    "particles": Field(None, "simulation particles (the population size)", kind=int, minimum=2,
-                       maximum=2**22, exclusive_minimum=False),
+    "particles": Field(
+        None,
+        "simulation particles (the population size)",
+        kind=int,
+        minimum=2,
+        maximum=2**22,
+        exclusive_minimum=False,
+    ),
     "catch_probability": _fraction("largest share of particles impacted in one time step"),
 }
 
 PHYSICS_FIELDS: dict[str, Field] = {
     "matching_constant": _fraction("J of Eq. 5 (Mohamed and Washburn: 0.7-0.8)"),
-    "encapsulation_hardness_ratio": Field("1", "hardness ratio above which a pair is A-B-A",
-                                          minimum=1.0),
+    "encapsulation_hardness_ratio": Field(
+        "1", "hardness ratio above which a pair is A-B-A", minimum=1.0
+    ),
     "oxide_coverage_time": _positive("s", "time for full oxide coverage in air (Eq. 10)"),
-    "max_impact_strain": Field("1", "cap on one impact's strain as alpha -> h0 (Eq. 4)", minimum=0.0,
-                               maximum=30.0),
+    "max_impact_strain": Field(
+        "1", "cap on one impact's strain as alpha -> h0 (Eq. 4)", minimum=0.0, maximum=30.0
+    ),
     "dynamic_strain_rate_limit": _positive("1/s", "strain rate above which an impact is dynamic"),
-    "strength": Field(None, "sigma_u in Eqs. 6 and 15: 'flow' (tracks H/3) or 'annealed'",
-                      kind=str, choices=("flow", "annealed")),
-    "exposure": Field(None, "bared metal the weld sees: this 'impact', 'since_formation' or 'cumulative'",
-                      kind=str, choices=("impact", "since_formation", "cumulative")),
-    "compliance": Field(None, "delta of Eq. 7: 'appendix' (1-nu^2)/(pi E) or 'printed' (1-nu^2)/E",
-                        kind=str, choices=("appendix", "printed")),
-    "weld_region": Field(None, "r_p of Eqs. 5-8: 'plastic_zone' min(a, c) or 'particle' (c)",
-                         kind=str, choices=("plastic_zone", "particle")),
-    "fracture_clock": Field(None, "strain that opens forging cracks: 'since_formation' or 'since_fracture'",
-                            kind=str, choices=("since_formation", "since_fracture")),
+    "strength": Field(
+        None,
+        "sigma_u in Eqs. 6 and 15: 'flow' (tracks H/3) or 'annealed'",
+        kind=str,
+        choices=("flow", "annealed"),
+    ),
+    "exposure": Field(
+        None,
+        "bared metal the weld sees: this 'impact', 'since_formation' or 'cumulative'",
+        kind=str,
+        choices=("impact", "since_formation", "cumulative"),
+    ),
+    "compliance": Field(
+        None,
+        "delta of Eq. 7: 'appendix' (1-nu^2)/(pi E) or 'printed' (1-nu^2)/E",
+        kind=str,
+        choices=("appendix", "printed"),
+    ),
+    "weld_region": Field(
+        None,
+        "r_p of Eqs. 5-8: 'plastic_zone' min(a, c) or 'particle' (c)",
+        kind=str,
+        choices=("plastic_zone", "particle"),
+    ),
+    "fracture_clock": Field(
+        None,
+        "strain that opens forging cracks: 'since_formation' or 'since_fracture'",
+        kind=str,
+        choices=("since_formation", "since_fracture"),
+    ),
 }
 
 SCENE_FIELDS: dict[str, Field] = {

@@ -112,18 +112,23 @@ class Scene:
 
     def to_dict(self) -> dict:
         """Canonical, JSON-ready form: SI values, floats to 12 significant digits."""
-        return _canonical({
-            "milling_time": self.milling_time,
-            "output_interval": self.output_interval,
-            "atmosphere": self.atmosphere,
-            "effects": list(self.effects),
-            "mill": dict(self.mill),
-            "powder": [dict(s) for s in self.powder],
-            "numerics": dict(self.numerics),
-            "physics": dict(self.physics),
-            "random": {"seed": self.seed, "replicate": self.replicate,
-                       "common_random_numbers": self.common_random_numbers},
-        })
+        return _canonical(
+            {
+                "milling_time": self.milling_time,
+                "output_interval": self.output_interval,
+                "atmosphere": self.atmosphere,
+                "effects": list(self.effects),
+                "mill": dict(self.mill),
+                "powder": [dict(s) for s in self.powder],
+                "numerics": dict(self.numerics),
+                "physics": dict(self.physics),
+                "random": {
+                    "seed": self.seed,
+                    "replicate": self.replicate,
+                    "common_random_numbers": self.common_random_numbers,
+                },
+            }
+        )
 
     def physics_digest(self) -> str:
         """Hash of everything but the random settings: identifies the physical scene."""
@@ -200,6 +205,7 @@ def _snap_to_bounds(field_: Field, value):
     digits is a hair above pi/2)."""
     if field_.kind is not float or not isinstance(value, float):
         return value
+
     def close(bound):
         return abs(value - bound) <= 1e-12 * max(abs(bound), 1e-300)
 
@@ -247,7 +253,9 @@ def _resolve_mill(raw, path: str) -> Params:
         raise ParameterError(f"{path}.preset", f"must be the name of a mill preset, not {name!r}")
     known = presets.mills()
     if name not in known:
-        raise ParameterError(f"{path}.preset", f"unknown mill preset {name!r}" + suggest(name, known))
+        raise ParameterError(
+            f"{path}.preset", f"unknown mill preset {name!r}" + suggest(name, known)
+        )
     defaults = {key: entry.value for key, entry in known[name].items()}
     values = {k: v for k, v in table.items() if k != "preset"}
     return _resolve_group(values, MILL_FIELDS, defaults, path)
@@ -266,11 +274,15 @@ def _resolve_powder(raw, path: str) -> tuple[Params, ...]:
         if material is None:
             raise ParameterError(f"{path}[{position}].material", "missing")
         if not isinstance(material, str):
-            raise ParameterError(f"{path}[{position}].material",
-                                 f"must be the name of a material preset, not {material!r}")
+            raise ParameterError(
+                f"{path}[{position}].material",
+                f"must be the name of a material preset, not {material!r}",
+            )
         if material not in known:
-            raise ParameterError(f"{path}[{position}].material",
-                                 f"unknown material preset {material!r}" + suggest(material, known))
+            raise ParameterError(
+                f"{path}[{position}].material",
+                f"unknown material preset {material!r}" + suggest(material, known),
+            )
         if material in seen:
             raise ParameterError(f"{path}.{material}", "species listed twice")
         seen.add(material)
@@ -285,11 +297,16 @@ def _resolve_powder(raw, path: str) -> tuple[Params, ...]:
                 raise ParameterError(f"{here}.{required}", "missing")
         params = _resolve_group(table, SPECIES_FIELDS, defaults, here)
         if params.hardness_law not in HARDNESS_LAWS:
-            raise ParameterError(f"{here}.hardness_law", f"unknown hardness law {params.hardness_law!r}"
-                                 + suggest(params.hardness_law, HARDNESS_LAWS))
+            raise ParameterError(
+                f"{here}.hardness_law",
+                f"unknown hardness law {params.hardness_law!r}"
+                + suggest(params.hardness_law, HARDNESS_LAWS),
+            )
         if params.hardness_law == "voce" and params.saturation_hardness < params.hardness:
-            raise ParameterError(f"{here}.saturation_hardness",
-                                 "must not be below the initial hardness (voce would soften the powder)")
+            raise ParameterError(
+                f"{here}.saturation_hardness",
+                "must not be below the initial hardness (voce would soften the powder)",
+            )
         species.append(params)
     total = math.fsum(s.volume_fraction for s in species)
     if abs(total - 1.0) > 1e-6:
@@ -297,8 +314,15 @@ def _resolve_powder(raw, path: str) -> tuple[Params, ...]:
     return tuple(species)
 
 
-def build_scene(spec: Mapping, *, seed: int = 0, replicate: int = 0,
-                common_random_numbers: bool = True, label: str = "", path: str = "scene") -> Scene:
+def build_scene(
+    spec: Mapping,
+    *,
+    seed: int = 0,
+    replicate: int = 0,
+    common_random_numbers: bool = True,
+    label: str = "",
+    path: str = "scene",
+) -> Scene:
     """Resolve a scene specification (campaign `[scene]` shape) into a checked `Scene`."""
     from model.effects import check_effects  # the registry imports the engine's processes
 
@@ -306,19 +330,29 @@ def build_scene(spec: Mapping, *, seed: int = 0, replicate: int = 0,
     _reject_unknown(spec, (*SCENE_FIELDS, "effects", "mill", "powder", "numerics", "physics"), path)
     if "milling_time" not in spec:
         raise ParameterError(f"{path}.milling_time", "missing")
-    milling_time = _value(SCENE_FIELDS["milling_time"], spec["milling_time"], f"{path}.milling_time")
-    interval = (_value(SCENE_FIELDS["output_interval"], spec["output_interval"], f"{path}.output_interval")
-                if "output_interval" in spec else milling_time / 100.0)
+    milling_time = _value(
+        SCENE_FIELDS["milling_time"], spec["milling_time"], f"{path}.milling_time"
+    )
+    interval = (
+        _value(SCENE_FIELDS["output_interval"], spec["output_interval"], f"{path}.output_interval")
+        if "output_interval" in spec
+        else milling_time / 100.0
+    )
     if interval > milling_time * (1 + 1e-12):
         raise ParameterError(f"{path}.output_interval", "must not exceed milling_time")
-    atmosphere = _value(SCENE_FIELDS["atmosphere"], spec.get("atmosphere", SCENE_DEFAULTS["atmosphere"]),
-                        f"{path}.atmosphere")
+    atmosphere = _value(
+        SCENE_FIELDS["atmosphere"],
+        spec.get("atmosphere", SCENE_DEFAULTS["atmosphere"]),
+        f"{path}.atmosphere",
+    )
     effects = spec.get("effects", list(DEFAULT_EFFECTS))
     if not isinstance(effects, list | tuple) or not all(isinstance(e, str) for e in effects):
         raise ParameterError(f"{path}.effects", f"must be a list of effect names, not {effects!r}")
     if milling_time / interval > MAX_OUTPUT_TIMES:
-        raise ParameterError(f"{path}.output_interval",
-                             f"gives more than {MAX_OUTPUT_TIMES} output times; choose a longer interval")
+        raise ParameterError(
+            f"{path}.output_interval",
+            f"gives more than {MAX_OUTPUT_TIMES} output times; choose a longer interval",
+        )
     scene = Scene(
         milling_time=milling_time,
         output_interval=interval,
@@ -326,8 +360,12 @@ def build_scene(spec: Mapping, *, seed: int = 0, replicate: int = 0,
         effects=tuple(effects),
         mill=_resolve_mill(spec.get("mill"), f"{path}.mill"),
         powder=_resolve_powder(spec.get("powder"), f"{path}.powder"),
-        numerics=_resolve_group(spec.get("numerics"), NUMERICS_FIELDS, NUMERICS_DEFAULTS, f"{path}.numerics"),
-        physics=_resolve_group(spec.get("physics"), PHYSICS_FIELDS, PHYSICS_DEFAULTS, f"{path}.physics"),
+        numerics=_resolve_group(
+            spec.get("numerics"), NUMERICS_FIELDS, NUMERICS_DEFAULTS, f"{path}.numerics"
+        ),
+        physics=_resolve_group(
+            spec.get("physics"), PHYSICS_FIELDS, PHYSICS_DEFAULTS, f"{path}.physics"
+        ),
         seed=seed,
         replicate=replicate,
         common_random_numbers=common_random_numbers,
@@ -335,10 +373,13 @@ def build_scene(spec: Mapping, *, seed: int = 0, replicate: int = 0,
     )
     for species in scene.powder:
         if species.hardness >= scene.mill.media_hardness:
-            raise ParameterError(f"{path}.powder.{species.material}.hardness",
-                                 "must be below the media hardness: the paper assumes media harder "
-                                 "than the powder")
+            raise ParameterError(
+                f"{path}.powder.{species.material}.hardness",
+                "must be below the media hardness: the paper assumes media harder than the powder",
+            )
     if scene.numerics.particles < len(scene.powder):
-        raise ParameterError(f"{path}.numerics.particles",
-                             f"must be at least the number of species ({len(scene.powder)})")
+        raise ParameterError(
+            f"{path}.numerics.particles",
+            f"must be at least the number of species ({len(scene.powder)})",
+        )
     return _replace(scene, effects=check_effects(scene, f"{path}.effects"))

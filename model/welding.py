@@ -37,8 +37,13 @@ def interface_dispersoid_fraction(fraction_1, fraction_2):
     return 1.0 - (1.0 - fraction_1) * (1.0 - fraction_2)
 
 
-def weld_area(plastic_radius, exposed_1, exposed_2, dispersoid_fraction=0.0,
-              matching_constant=MATCHING_CONSTANT) -> Clamped:
+def weld_area(
+    plastic_radius,
+    exposed_1,
+    exposed_2,
+    dispersoid_fraction=0.0,
+    matching_constant=MATCHING_CONSTANT,
+) -> Clamped:
     """Eq. 5: A_w = pi r_p^2 [J x1 x2 - n_d r_d^2 / r_p^2].
 
     Where the dispersoid term exceeds the matching term the printed area is negative;
@@ -59,21 +64,34 @@ def weld_strength(strength_1, strength_2):
     return np.minimum(strength_1, strength_2)
 
 
-def elastic_recovery_force(plastic_radius, hardness, particle_radius, delta,
-                           dispersoid_fraction=0.0, tan_theta=0.0, C=PLASTIC_COMPLIANCE_RATIO):
+def elastic_recovery_force(
+    plastic_radius,
+    hardness,
+    particle_radius,
+    delta,
+    dispersoid_fraction=0.0,
+    tan_theta=0.0,
+    C=PLASTIC_COMPLIANCE_RATIO,
+):
     """Eq. 7: N_e = pi r_p^2 H [phi_d + pi^4 / (6 (1 + 3C^2 tan^2)^(1/2)) (R_p/r_p)^2 delta^2 H^2].
 
     With C = 2/3 the obliquity factor is the printed 1 + 1.33 tan^2(theta).
     """
-    elastic = (np.pi**4 / (6.0 * np.sqrt(obliquity(tan_theta, C)))
-               * np.square(particle_radius / plastic_radius) * np.square(delta * hardness))
+    elastic = (
+        np.pi**4
+        / (6.0 * np.sqrt(obliquity(tan_theta, C)))
+        * np.square(particle_radius / plastic_radius)
+        * np.square(delta * hardness)
+    )
     return np.pi * np.square(plastic_radius) * hardness * (dispersoid_fraction + elastic)
 
 
 def shear_force(plastic_radius, hardness, tan_theta=0.0, C=PLASTIC_COMPLIANCE_RATIO):
     """Eq. 8: T_b = pi r_p^2 H (C^2 tan^2 / (1 + 3C^2 tan^2))^(1/2); C^2 = 0.44 as printed."""
     t2 = np.square(tan_theta)
-    return np.pi * np.square(plastic_radius) * hardness * np.sqrt(C**2 * t2 / obliquity(tan_theta, C))
+    return (
+        np.pi * np.square(plastic_radius) * hardness * np.sqrt(C**2 * t2 / obliquity(tan_theta, C))
+    )
 
 
 def weld_holds(weld, recovery, shear):

@@ -126,9 +126,14 @@ def _load(path: Path) -> Campaign:
     spec = _table(data["scene"], "scene")
     groups = _sweep_groups(data.get("sweep", {}), _species(spec))
     names = _axis_names([axis for group in groups for axis in group])
-    points = [tuple((axis, index) for group, index in zip(groups, combination, strict=True)
-                    for axis in group)
-              for combination in itertools.product(*(range(len(g[0].raw)) for g in groups))]
+    points = [
+        tuple(
+            (axis, index)
+            for group, index in zip(groups, combination, strict=True)
+            for axis in group
+        )
+        for combination in itertools.product(*(range(len(g[0].raw)) for g in groups))
+    ]
     built = [(point, _build_point(spec, point, points, settings, names)) for point in points]
     _reject_duplicates(built)
     return Campaign(
@@ -152,7 +157,9 @@ def _read(path: Path) -> str:
     try:
         return path.read_text(encoding="utf-8")
     except OSError as error:
-        raise CampaignError(path, None, f"cannot read the file: {error.strerror or error}") from None
+        raise CampaignError(
+            path, None, f"cannot read the file: {error.strerror or error}"
+        ) from None
     except UnicodeDecodeError:
         raise CampaignError(path, None, "cannot read the file: it is not UTF-8 text") from None
 
@@ -185,8 +192,9 @@ def _settings(raw) -> _Settings:
         description=_text(table.get("description", ""), "campaign.description"),
         seed=_whole_number(table.get("seed", 0), "campaign.seed", minimum=0),
         replicates=_whole_number(table.get("replicates", 1), "campaign.replicates", minimum=1),
-        common_random_numbers=_flag(table.get("common_random_numbers", True),
-                                    "campaign.common_random_numbers"),
+        common_random_numbers=_flag(
+            table.get("common_random_numbers", True), "campaign.common_random_numbers"
+        ),
     )
 
 
@@ -195,9 +203,12 @@ def _name(raw) -> str:
         raise ParameterError("campaign.name", "missing: name the campaign (its output folder)")
     name = _text(raw, "campaign.name")
     if not SAFE_NAME.fullmatch(name) or len(name) > MAX_NAME_LENGTH:
-        raise ParameterError("campaign.name", f"{name!r} is not a safe folder name: use letters, "
-                             f"digits, - and _ only, starting with a letter or digit, "
-                             f"at most {MAX_NAME_LENGTH} characters")
+        raise ParameterError(
+            "campaign.name",
+            f"{name!r} is not a safe folder name: use letters, "
+            f"digits, - and _ only, starting with a letter or digit, "
+            f"at most {MAX_NAME_LENGTH} characters",
+        )
     return name
 
 
@@ -243,8 +254,11 @@ def _species(spec: Mapping) -> tuple[str, ...]:
     powder = spec.get("powder")
     if not isinstance(powder, list):
         return ()
-    return tuple(entry["material"] for entry in powder
-                 if isinstance(entry, Mapping) and isinstance(entry.get("material"), str))
+    return tuple(
+        entry["material"]
+        for entry in powder
+        if isinstance(entry, Mapping) and isinstance(entry.get("material"), str)
+    )
 
 
 def _sweepable(species) -> dict[str, Field | None]:
@@ -252,8 +266,13 @@ def _sweepable(species) -> dict[str, Field | None]:
     paths: dict[str, Field | None] = {**SCENE_FIELDS, "effects": None, "mill.preset": None}
     paths.update({f"mill.{name}": f for name, f in MILL_FIELDS.items()})
     for material in species:
-        paths.update({f"powder.{material}.{name}": f for name, f in SPECIES_FIELDS.items()
-                      if name != "material"})
+        paths.update(
+            {
+                f"powder.{material}.{name}": f
+                for name, f in SPECIES_FIELDS.items()
+                if name != "material"
+            }
+        )
     paths.update({f"numerics.{name}": f for name, f in NUMERICS_FIELDS.items()})
     paths.update({f"physics.{name}": f for name, f in PHYSICS_FIELDS.items()})
     return paths
@@ -278,8 +297,10 @@ def _sweep_groups(raw, species) -> list[tuple[_AxisSpec, ...]]:
         if key == TOGETHER:
             groups += _together_groups(value, paths, species)
         else:
-            groups += [(_axis(path, values, f"sweep.{path}", None, paths, species),)
-                       for path, values in _flatten({key: value})]
+            groups += [
+                (_axis(path, values, f"sweep.{path}", None, paths, species),)
+                for path, values in _flatten({key: value})
+            ]
     _reject_repeated_axes(groups)
     return groups
 
@@ -290,14 +311,19 @@ def _together_groups(raw, paths, species) -> list[tuple[_AxisSpec, ...]]:
     groups = []
     for index, table in enumerate(raw):
         here = f"sweep.together[{index}]"
-        group = tuple(_axis(path, values, f"{here}.{path}", index, paths, species)
-                      for path, values in _flatten(table))
+        group = tuple(
+            _axis(path, values, f"{here}.{path}", index, paths, species)
+            for path, values in _flatten(table)
+        )
         if not group:
             raise ParameterError(here, "empty: list the axes to sweep together")
         if len({len(axis.raw) for axis in group}) > 1:
             lengths = ", ".join(f"{axis.path} has {len(axis.raw)}" for axis in group)
-            raise ParameterError(here, f"lists of unequal length ({lengths}); "
-                                 "axes swept together need one value per point")
+            raise ParameterError(
+                here,
+                f"lists of unequal length ({lengths}); "
+                "axes swept together need one value per point",
+            )
         groups.append(group)
     return groups
 
@@ -319,8 +345,9 @@ def _unknown_path(path: str, paths, species) -> str:
             return "a species' material cannot be swept; list each material in [[scene.powder]]"
         if parts[1] not in species:
             listed = ", ".join(species) or "none"
-            return (f"no species {parts[1]!r} in [[scene.powder]] (it lists {listed})"
-                    + suggest(parts[1], species))
+            return f"no species {parts[1]!r} in [[scene.powder]] (it lists {listed})" + suggest(
+                parts[1], species
+            )
     return "unknown scene field" + suggest(path, paths)
 
 
@@ -335,8 +362,10 @@ def _reject_repeated_axes(groups) -> None:
 def _axis_names(axes) -> dict[str, str]:
     """Dimension names: the path's last part, or the whole path with '_' where two clash."""
     short = [axis.path.rsplit(".", 1)[-1] for axis in axes]
-    return {axis.path: name if short.count(name) == 1 else axis.path.replace(".", "_")
-            for axis, name in zip(axes, short, strict=True)}
+    return {
+        axis.path: name if short.count(name) == 1 else axis.path.replace(".", "_")
+        for axis, name in zip(axes, short, strict=True)
+    }
 
 
 # --- expansion -----------------------------------------------------------------------------
@@ -352,7 +381,9 @@ def _label(raw) -> str:
 
 
 def _point_label(point: _Point, names, campaign_name: str) -> str:
-    return ", ".join(f"{names[axis.path]}={_label(axis.raw[i])}" for axis, i in point) or campaign_name
+    return (
+        ", ".join(f"{names[axis.path]}={_label(axis.raw[i])}" for axis, i in point) or campaign_name
+    )
 
 
 def _replicate_label(label: str, replicate: int, replicates: int) -> str:
@@ -364,10 +395,16 @@ def _build_point(spec: Mapping, point: _Point, points, settings: _Settings, name
     point_spec = _with_values(spec, point)
     label = _point_label(point, names, settings.name)
     try:
-        return [_build(point_spec, seed=settings.seed, replicate=replicate,
-                       common_random_numbers=settings.common_random_numbers,
-                       label=_replicate_label(label, replicate, settings.replicates))
-                for replicate in range(settings.replicates)]
+        return [
+            _build(
+                point_spec,
+                seed=settings.seed,
+                replicate=replicate,
+                common_random_numbers=settings.common_random_numbers,
+                label=_replicate_label(label, replicate, settings.replicates),
+            )
+            for replicate in range(settings.replicates)
+        ]
     except ParameterError as error:
         raise _locate(error, spec, point, points, label) from None
 
@@ -399,8 +436,11 @@ def _insert(scene: dict, path: str, value) -> None:
     *sections, name = path.split(".")
     if sections[:1] == ["powder"]:
         # the species exists: _axis checked the path against the listed materials
-        container = next(entry for entry in scene["powder"]
-                         if isinstance(entry, Mapping) and entry.get("material") == sections[1])
+        container = next(
+            entry
+            for entry in scene["powder"]
+            if isinstance(entry, Mapping) and entry.get("material") == sections[1]
+        )
     else:
         container = scene
         for section in sections:
@@ -441,10 +481,14 @@ def _reject_duplicates(built) -> None:
 def _duplicate_error(point: _Point, earlier: _Point) -> ParameterError:
     differing = [(axis, i, j) for (axis, i), (_, j) in zip(point, earlier, strict=True) if i != j]
     # prefer an axis whose labels differ: within a together table some may repeat a value
-    axis, i, j = next((d for d in differing if _label(d[0].raw[d[1]]) != _label(d[0].raw[d[2]])),
-                      differing[0])
-    return ParameterError(f"{axis.key}[{i}]", f"{_label(axis.raw[i])!r} gives the same scene as "
-                          f"{_label(axis.raw[j])!r} ({axis.key}[{j}]); remove one")
+    axis, i, j = next(
+        (d for d in differing if _label(d[0].raw[d[1]]) != _label(d[0].raw[d[2]])), differing[0]
+    )
+    return ParameterError(
+        f"{axis.key}[{i}]",
+        f"{_label(axis.raw[i])!r} gives the same scene as "
+        f"{_label(axis.raw[j])!r} ({axis.key}[{j}]); remove one",
+    )
 
 
 def _coordinate(scene: Scene, axis: _AxisSpec, raw):
@@ -473,16 +517,29 @@ def _axes(groups, names, built) -> tuple[Axis, ...]:
         for axis, index in point:
             values.setdefault(axis.path, {})[index] = _coordinate(scenes[0], axis, axis.raw[index])
     return tuple(
-        Axis(name=names[axis.path], path=axis.path,
-             values=tuple(values[axis.path][i] for i in range(len(axis.raw))),
-             labels=tuple(_label(raw) for raw in axis.raw), units=_units(axis), group=axis.group)
-        for group in groups for axis in group
+        Axis(
+            name=names[axis.path],
+            path=axis.path,
+            values=tuple(values[axis.path][i] for i in range(len(axis.raw))),
+            labels=tuple(_label(raw) for raw in axis.raw),
+            units=_units(axis),
+            group=axis.group,
+        )
+        for group in groups
+        for axis in group
     )
 
 
 def _entries(point: _Point, scenes, names) -> list[SceneEntry]:
     coords = {names[axis.path]: _coordinate(scenes[0], axis, axis.raw[i]) for axis, i in point}
     labels = {names[axis.path]: _label(axis.raw[i]) for axis, i in point}
-    return [SceneEntry(id=scene.digest(), scene=scene, coords=dict(coords),
-                       replicate=scene.replicate, labels=dict(labels))
-            for scene in scenes]
+    return [
+        SceneEntry(
+            id=scene.digest(),
+            scene=scene,
+            coords=dict(coords),
+            replicate=scene.replicate,
+            labels=dict(labels),
+        )
+        for scene in scenes
+    ]

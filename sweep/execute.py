@@ -52,6 +52,7 @@ CONNECT_TIMEOUT = "10s"
 
 _TCP_ADDRESS = re.compile(r"tcp://[^\s:/]+:\d{1,5}")
 
+
 class SchedulerError(ValueError):
     """A bad --scheduler or --workers value, or a scheduler that cannot be reached."""
 

@@ -68,11 +68,14 @@ def test_campaign_without_sweep_is_one_scene(tmp_path):
 
 
 def test_factorial_expansion_is_the_product_of_the_axes(tmp_path):
-    campaign = load(tmp_path, """
+    campaign = load(
+        tmp_path,
+        """
 [sweep]
 "mill.impact_velocity" = ["2 m/s", "3 m/s", "4 m/s"]
 "powder.Cu.hardness_law" = ["ludwik", "voce"]
-""")
+""",
+    )
     assert len(campaign.scenes) == 6
     assert [a.group for a in campaign.axes] == [None, None]
     assert [e.coords for e in campaign.scenes[:2]] == [
@@ -83,14 +86,17 @@ def test_factorial_expansion_is_the_product_of_the_axes(tmp_path):
 
 
 def test_together_axes_are_zipped(tmp_path):
-    campaign = load(tmp_path, """
+    campaign = load(
+        tmp_path,
+        """
 [sweep]
 "powder.Cu.hardness_law" = ["ludwik", "voce"]
 
 [[sweep.together]]
 "mill.impact_velocity" = ["2 m/s", "3 m/s", "4 m/s"]
 "mill.coating_thickness" = ["50 um", "100 um", "200 um"]
-""")
+""",
+    )
     assert campaign.zipped
     assert len(campaign.scenes) == 2 * 3
     assert [a.group for a in campaign.axes] == [None, 0, 0]
@@ -99,8 +105,11 @@ def test_together_axes_are_zipped(tmp_path):
 
 
 def test_replicates_multiply_the_scenes(tmp_path):
-    campaign = load(tmp_path, '[sweep]\n"mill.impact_velocity" = ["2 m/s", "3 m/s"]\n',
-                    campaign="seed = 7\nreplicates = 3\ncommon_random_numbers = false")
+    campaign = load(
+        tmp_path,
+        '[sweep]\n"mill.impact_velocity" = ["2 m/s", "3 m/s"]\n',
+        campaign="seed = 7\nreplicates = 3\ncommon_random_numbers = false",
+    )
     assert len(campaign.scenes) == 6
     assert [e.replicate for e in campaign.scenes] == [0, 1, 2, 0, 1, 2]
     assert all(e.scene.replicate == e.replicate for e in campaign.scenes)
@@ -110,32 +119,46 @@ def test_replicates_multiply_the_scenes(tmp_path):
 
 
 def test_axis_values_are_si_with_labels_as_written(tmp_path):
-    campaign = load(tmp_path, """
+    campaign = load(
+        tmp_path,
+        """
 [sweep]
 "mill.ball_radius" = ["2.4 mm", "0.5 cm"]
 milling_time = ["10 min", "1 h"]
 "physics.matching_constant" = [0.7, 0.8]
-""")
+""",
+    )
     radius, time, matching = campaign.axes
     assert (radius.name, radius.path, radius.values, radius.units) == (
-        "ball_radius", "mill.ball_radius", (0.0024, 0.005), "m")
+        "ball_radius",
+        "mill.ball_radius",
+        (0.0024, 0.005),
+        "m",
+    )
     assert radius.labels == ("2.4 mm", "0.5 cm")
     assert (time.name, time.values, time.units) == ("milling_time", (600.0, 3600.0), "s")
     assert (matching.values, matching.units, matching.labels) == ((0.7, 0.8), "1", ("0.7", "0.8"))
     entry = campaign.scenes[-1]
     assert entry.coords == {"ball_radius": 0.005, "milling_time": 3600.0, "matching_constant": 0.8}
-    assert entry.labels == {"ball_radius": "0.5 cm", "milling_time": "1 h", "matching_constant": "0.8"}
+    assert entry.labels == {
+        "ball_radius": "0.5 cm",
+        "milling_time": "1 h",
+        "matching_constant": "0.8",
+    }
     assert entry.scene.mill.ball_radius == 0.005 and entry.scene.milling_time == 3600.0
     assert entry.scene.physics.matching_constant == 0.8
     assert entry.scene.label == "ball_radius=0.5 cm, milling_time=1 h, matching_constant=0.8"
 
 
 def test_text_axes_have_no_units(tmp_path):
-    campaign = load(tmp_path, """
+    campaign = load(
+        tmp_path,
+        """
 [sweep]
 "mill.preset" = ["spex-8000", "attritor"]
 "physics.strength" = ["flow", "annealed"]
-""")
+""",
+    )
     preset, strength = campaign.axes
     assert preset.values == ("spex-8000", "attritor") and preset.units is None
     assert strength.values == ("flow", "annealed") and strength.units is None
@@ -144,16 +167,21 @@ def test_text_axes_have_no_units(tmp_path):
 
 
 def test_effects_axis_joins_names_in_registry_order(tmp_path):
-    campaign = load(tmp_path, """
+    campaign = load(
+        tmp_path,
+        """
 [sweep]
 effects = [["deformation", "hardening"], ["welding", "deformation"]]
-""")
+""",
+    )
     [axis] = campaign.axes
     assert (axis.name, axis.units) == ("effects", None)
     assert axis.values == ("deformation+hardening", "deformation+welding")
     assert axis.labels == ("deformation+hardening", "welding+deformation")
     assert [e.scene.effects for e in campaign.scenes] == [
-        ("deformation", "hardening"), ("deformation", "welding")]
+        ("deformation", "hardening"),
+        ("deformation", "welding"),
+    ]
 
 
 def test_numerics_axis_holds_whole_numbers(tmp_path):
@@ -165,20 +193,27 @@ def test_numerics_axis_holds_whole_numbers(tmp_path):
 
 
 def test_clashing_axis_names_use_the_whole_path(tmp_path):
-    campaign = load(tmp_path, """
+    campaign = load(
+        tmp_path,
+        """
 [sweep]
 "powder.Cu.hardness_law" = ["ludwik", "voce"]
 "powder.Nb.hardness_law" = ["ludwik", "voce"]
 "mill.impact_velocity" = ["2 m/s"]
-""", powder="""volume_fraction = 0.5
+""",
+        powder="""volume_fraction = 0.5
 
 [[scene.powder]]
 material = "Nb"
 volume_fraction = 0.5
 particle_radius = "25 um"
-""")
+""",
+    )
     assert [a.name for a in campaign.axes] == [
-        "powder_Cu_hardness_law", "powder_Nb_hardness_law", "impact_velocity"]
+        "powder_Cu_hardness_law",
+        "powder_Nb_hardness_law",
+        "impact_velocity",
+    ]
     assert campaign.scenes[1].coords["powder_Nb_hardness_law"] == "voce"
     assert campaign.scenes[1].scene.powder[1].hardness_law == "voce"
 
@@ -189,8 +224,11 @@ def test_unquoted_dotted_sweep_keys_are_paths_too(tmp_path):
 
 
 def test_sweep_values_override_the_scene(tmp_path):
-    campaign = load(tmp_path, '[sweep]\n"mill.impact_velocity" = ["2 m/s"]\n',
-                    scene='[scene.mill]\nimpact_velocity = "9 m/s"\nball_radius = "3 mm"')
+    campaign = load(
+        tmp_path,
+        '[sweep]\n"mill.impact_velocity" = ["2 m/s"]\n',
+        scene='[scene.mill]\nimpact_velocity = "9 m/s"\nball_radius = "3 mm"',
+    )
     [entry] = campaign.scenes
     assert entry.scene.mill.impact_velocity == 2.0 and entry.scene.mill.ball_radius == 0.003
 
@@ -204,83 +242,128 @@ def test_error_in_a_sweep_value_names_its_index(tmp_path):
 
 
 def test_error_in_a_together_value_names_its_table(tmp_path):
-    message = error(tmp_path, """
+    message = error(
+        tmp_path,
+        """
 [[sweep.together]]
 "mill.impact_velocity" = ["2 m/s", "3 m/s"]
 "mill.coating_thickness" = ["50 um", "100"]
-""")
+""",
+    )
     assert message.startswith("sweep.together[0].mill.coating_thickness[1]: '100' has no unit")
 
 
 def test_error_that_depends_on_the_sweep_names_the_scene(tmp_path):
     message = error(tmp_path, '[sweep]\nmilling_time = ["1 h", "1 min"]\n')
-    assert message == "scene.output_interval: must not exceed milling_time (in the scene milling_time=1 min)"
+    assert (
+        message
+        == "scene.output_interval: must not exceed milling_time (in the scene milling_time=1 min)"
+    )
 
 
 def test_error_of_the_scene_itself_is_not_blamed_on_a_sweep_point(tmp_path):
-    message = error(tmp_path, '[sweep]\n"mill.impact_velocity" = ["2 m/s", "3 m/s"]\n',
-                    powder="shape_factor = 0")
+    message = error(
+        tmp_path,
+        '[sweep]\n"mill.impact_velocity" = ["2 m/s", "3 m/s"]\n',
+        powder="shape_factor = 0",
+    )
     assert message == "scene.powder.Cu.shape_factor: must be greater than 0 (got 0)"
 
 
 def test_axis_in_two_together_tables(tmp_path):
-    message = error(tmp_path, """
+    message = error(
+        tmp_path,
+        """
 [[sweep.together]]
 "mill.impact_velocity" = ["2 m/s"]
 
 [[sweep.together]]
 "mill.impact_velocity" = ["3 m/s"]
-""")
-    assert message == "sweep.together[1].mill.impact_velocity: axis already swept at sweep.together[0].mill.impact_velocity"
+""",
+    )
+    assert (
+        message
+        == "sweep.together[1].mill.impact_velocity: axis already swept at sweep.together[0].mill.impact_velocity"
+    )
 
 
 def test_duplicate_scene_inside_a_together_table(tmp_path):
-    message = error(tmp_path, """
+    message = error(
+        tmp_path,
+        """
 [[sweep.together]]
 "mill.impact_velocity" = ["2 m/s", "2 m/s"]
 "mill.coating_thickness" = ["100 um", "0.1 mm"]
-""")
-    assert message.startswith("sweep.together[0].mill.coating_thickness[1]: '0.1 mm' gives the same")
+""",
+    )
+    assert message.startswith(
+        "sweep.together[0].mill.coating_thickness[1]: '0.1 mm' gives the same"
+    )
 
 
 def test_effects_in_another_order_are_the_same_scene(tmp_path):
-    message = error(tmp_path, '[sweep]\neffects = [["deformation", "welding"], ["welding", "deformation"]]\n')
+    message = error(
+        tmp_path, '[sweep]\neffects = [["deformation", "welding"], ["welding", "deformation"]]\n'
+    )
     assert message.startswith("sweep.effects[1]: 'welding+deformation' gives the same scene")
 
 
-@pytest.mark.parametrize(("campaign", "expected"), [
-    ("replicates = 1.0", "campaign.replicates: must be a whole number, not 1.0"),
-    ("seed = true", "campaign.seed: must be a whole number, not True"),
-    ("common_random_numbers = 1", "campaign.common_random_numbers: must be true or false, not 1"),
-    ("description = 3", "campaign.description: must be text, not 3"),
-])
+@pytest.mark.parametrize(
+    ("campaign", "expected"),
+    [
+        ("replicates = 1.0", "campaign.replicates: must be a whole number, not 1.0"),
+        ("seed = true", "campaign.seed: must be a whole number, not True"),
+        (
+            "common_random_numbers = 1",
+            "campaign.common_random_numbers: must be true or false, not 1",
+        ),
+        ("description = 3", "campaign.description: must be text, not 3"),
+    ],
+)
 def test_campaign_settings_are_checked(tmp_path, campaign, expected):
     assert error(tmp_path, campaign=campaign) == expected
 
 
-@pytest.mark.parametrize(("sweep", "expected"), [
-    ('[sweep]\n"powder.Cu.material" = ["Ni"]\n', "sweep.powder.Cu.material: a species' material"),
-    ('[sweep]\n"mill" = ["spex-8000"]\n', "sweep.mill: unknown scene field"),
-    ("[sweep]\ntogether = 3\n", "sweep.together: must be [[sweep.together]] tables of axes"),
-    ("[[sweep.together]]\n", "sweep.together[0]: empty"),
-    ('[sweep]\neffects = ["deformation"]\n', "sweep.effects[0]: must be a list of effect names"),
-])
+@pytest.mark.parametrize(
+    ("sweep", "expected"),
+    [
+        (
+            '[sweep]\n"powder.Cu.material" = ["Ni"]\n',
+            "sweep.powder.Cu.material: a species' material",
+        ),
+        ('[sweep]\n"mill" = ["spex-8000"]\n', "sweep.mill: unknown scene field"),
+        ("[sweep]\ntogether = 3\n", "sweep.together: must be [[sweep.together]] tables of axes"),
+        ("[[sweep.together]]\n", "sweep.together[0]: empty"),
+        (
+            '[sweep]\neffects = ["deformation"]\n',
+            "sweep.effects[0]: must be a list of effect names",
+        ),
+    ],
+)
 def test_sweep_shape_is_checked(tmp_path, sweep, expected):
     assert error(tmp_path, sweep).startswith(expected)
 
 
 def test_preset_names_must_be_text(tmp_path):
     assert error(tmp_path, '[sweep]\n"mill.preset" = [["spex-8000"]]\n') == (
-        "sweep.mill.preset[0]: must be text, not ['spex-8000']")
+        "sweep.mill.preset[0]: must be text, not ['spex-8000']"
+    )
     path = tmp_path / "material.toml"
-    path.write_text('[campaign]\nname = "m"\n[scene]\nmilling_time = "1 h"\n'
-                    '[[scene.powder]]\nmaterial = ["Cu"]\n')
-    with pytest.raises(CampaignError, match=r"scene.powder\[0\].material: must be text, not \['Cu'\]"):
+    path.write_text(
+        '[campaign]\nname = "m"\n[scene]\nmilling_time = "1 h"\n'
+        '[[scene.powder]]\nmaterial = ["Cu"]\n'
+    )
+    with pytest.raises(
+        CampaignError, match=r"scene.powder\[0\].material: must be text, not \['Cu'\]"
+    ):
         load_campaign(path)
 
 
 def test_message_stays_on_one_line_with_a_newline_in_a_key(tmp_path):
-    assert error(tmp_path, campaign='"se\\ned" = 1') == r"campaign.se\ned: unknown key (did you mean 'seed'?)"
+    assert (
+        error(tmp_path, campaign='"se\\ned" = 1')
+        == r"campaign.se\ned: unknown key (did you mean 'seed'?)"
+    )
 
 
 def test_file_that_is_not_utf8(tmp_path):
@@ -293,7 +376,10 @@ def test_file_that_is_not_utf8(tmp_path):
 def test_campaign_error_keeps_its_parts(tmp_path):
     with pytest.raises(CampaignError) as caught:
         load(tmp_path, campaign="seed = -2")
-    assert (caught.value.path, caught.value.problem) == ("campaign.seed", "must be at least 0 (got -2)")
+    assert (caught.value.path, caught.value.problem) == (
+        "campaign.seed",
+        "must be at least 0 (got -2)",
+    )
     assert caught.value.file == str(tmp_path / "test.toml")
 
 
@@ -343,8 +429,11 @@ def test_validate_prints_a_summary():
 
 
 def test_validate_mentions_replicates(tmp_path):
-    path = write(tmp_path, '[sweep]\n"mill.impact_velocity" = ["2 m/s", "3 m/s"]\n',
-                 campaign="replicates = 2")
+    path = write(
+        tmp_path,
+        '[sweep]\n"mill.impact_velocity" = ["2 m/s", "3 m/s"]\n',
+        campaign="replicates = 2",
+    )
     assert invoke("validate", path).stdout == "test: 4 scenes (2 points x 2 replicates), valid\n"
 
 

@@ -11,18 +11,45 @@ from model.engine.population import Population
 from model.scene import ParameterError, build_scene
 
 CU = {"material": "Cu", "particle_radius": "25 um"}
-CU_NB = [{"material": "Cu", "particle_radius": "25 um", "volume_fraction": 0.7},
-         {"material": "Nb", "particle_radius": "20 um", "volume_fraction": 0.3}]
-NI_Y2O3 = [{"material": "Ni", "particle_radius": "25 um", "volume_fraction": 0.98},
-           {"material": "Y2O3", "particle_radius": "5 um", "volume_fraction": 0.02}]
-ALL_EFFECTS = ["deformation", "hardening", "welding", "encapsulation", "fracture", "reoxidation",
-               "dispersoids", "impact_angle", "lamellae"]
+CU_NB = [
+    {"material": "Cu", "particle_radius": "25 um", "volume_fraction": 0.7},
+    {"material": "Nb", "particle_radius": "20 um", "volume_fraction": 0.3},
+]
+NI_Y2O3 = [
+    {"material": "Ni", "particle_radius": "25 um", "volume_fraction": 0.98},
+    {"material": "Y2O3", "particle_radius": "5 um", "volume_fraction": 0.02},
+]
+ALL_EFFECTS = [
+    "deformation",
+    "hardening",
+    "welding",
+    "encapsulation",
+    "fracture",
+    "reoxidation",
+    "dispersoids",
+    "impact_angle",
+    "lamellae",
+]
 
 
-def scene(powder=(CU,), effects=("deformation", "hardening", "welding", "fracture"), time="20 min",
-          interval="2 min", particles=256, seed=7, atmosphere="argon", **extra):
-    spec = {"milling_time": time, "output_interval": interval, "effects": list(effects),
-            "atmosphere": atmosphere, "powder": list(powder), "numerics": {"particles": particles}}
+def scene(
+    powder=(CU,),
+    effects=("deformation", "hardening", "welding", "fracture"),
+    time="20 min",
+    interval="2 min",
+    particles=256,
+    seed=7,
+    atmosphere="argon",
+    **extra,
+):
+    spec = {
+        "milling_time": time,
+        "output_interval": interval,
+        "effects": list(effects),
+        "atmosphere": atmosphere,
+        "powder": list(powder),
+        "numerics": {"particles": particles},
+    }
     for key, value in extra.items():
         spec.setdefault(key, {}).update(value)
     return build_scene(spec, seed=seed)
@@ -30,8 +57,10 @@ def scene(powder=(CU,), effects=("deformation", "hardening", "welding", "fractur
 
 FULL_SCENES = {
     "cu": scene(effects=("deformation", "hardening", "welding", "fracture", "lamellae")),
-    "cu-nb": scene(CU_NB, effects=("deformation", "hardening", "welding", "encapsulation", "fracture",
-                                   "lamellae")),
+    "cu-nb": scene(
+        CU_NB,
+        effects=("deformation", "hardening", "welding", "encapsulation", "fracture", "lamellae"),
+    ),
     "ni-y2o3-air": scene(NI_Y2O3, effects=ALL_EFFECTS, atmosphere="air"),
 }
 
@@ -126,15 +155,18 @@ def test_another_seed_gives_another_realisation():
 # --- the effect registry --------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("effects, message", [
-    (["deformation", "hardenin"], "unknown effect 'hardenin' (did you mean 'hardening'?)"),
-    (["deformation", "weld"], "unknown effect 'weld'"),
-    (["hardening"], "'deformation' is always required"),
-    (["deformation", "lamellae"], "effect 'lamellae' requires 'welding' or 'encapsulation'"),
-    (["deformation", "hardening", "hardening"], "listed twice"),
-    (["deformation", "welding", "reoxidation"], "needs atmosphere = 'air'"),
-    (["deformation", "welding", "dispersoids"], "needs a species with dispersoid = true"),
-])
+@pytest.mark.parametrize(
+    "effects, message",
+    [
+        (["deformation", "hardenin"], "unknown effect 'hardenin' (did you mean 'hardening'?)"),
+        (["deformation", "weld"], "unknown effect 'weld'"),
+        (["hardening"], "'deformation' is always required"),
+        (["deformation", "lamellae"], "effect 'lamellae' requires 'welding' or 'encapsulation'"),
+        (["deformation", "hardening", "hardening"], "listed twice"),
+        (["deformation", "welding", "reoxidation"], "needs atmosphere = 'air'"),
+        (["deformation", "welding", "dispersoids"], "needs a species with dispersoid = true"),
+    ],
+)
 def test_effect_errors_name_the_problem(effects, message):
     with pytest.raises(ParameterError) as error:
         scene(effects=effects)
@@ -155,6 +187,7 @@ HOOKS = ("allocate", "impact", "merge", "split", "record")
 def _forbid(monkeypatch, cls):
     def refuse(*args, **kwargs):
         raise AssertionError(f"{cls.__name__} ran although its effect is off")
+
     for hook in HOOKS:
         monkeypatch.setattr(cls, hook, refuse)
 
@@ -163,14 +196,21 @@ def _switching_effects(cls):
     return {name for name, effect in EFFECTS.items() if cls in effect.processes}
 
 
-@pytest.mark.parametrize("cls", [c for c in PROCESS_ORDER if c.__name__ != "Deformation"],
-                         ids=lambda c: c.__name__)
+@pytest.mark.parametrize(
+    "cls", [c for c in PROCESS_ORDER if c.__name__ != "Deformation"], ids=lambda c: c.__name__
+)
 def test_a_process_whose_effects_are_off_is_never_called(monkeypatch, cls):
     off = _switching_effects(cls)
     kept = [e for e in ALL_EFFECTS if e not in off]
     # drop effects that would lose their requirement with `off` removed
-    kept = [e for e in kept if all(
-        any(o in kept for o in (r if isinstance(r, tuple) else (r,))) for r in EFFECTS[e].requires)]
+    kept = [
+        e
+        for e in kept
+        if all(
+            any(o in kept for o in (r if isinstance(r, tuple) else (r,)))
+            for r in EFFECTS[e].requires
+        )
+    ]
     _forbid(monkeypatch, cls)
     engine = Engine(scene(NI_Y2O3, effects=kept, atmosphere="air", time="6 min", particles=64))
     ds = engine.run()
@@ -182,20 +222,26 @@ def test_a_process_whose_effects_are_off_is_never_called(monkeypatch, cls):
         assert name not in ds
 
 
-@pytest.mark.parametrize("cls", [c for c in PROCESS_ORDER if c.__name__ != "Deformation"],
-                         ids=lambda c: c.__name__)
+@pytest.mark.parametrize(
+    "cls", [c for c in PROCESS_ORDER if c.__name__ != "Deformation"], ids=lambda c: c.__name__
+)
 def test_the_forbidding_patch_fires_when_the_effect_is_on(monkeypatch, cls):
     """Proves the test above would catch a call: with the effect on, the patched hook runs."""
     _forbid(monkeypatch, cls)
     with pytest.raises(AssertionError, match="ran although"):
-        Engine(scene(NI_Y2O3, effects=ALL_EFFECTS, atmosphere="air", time="6 min", particles=64)).run()
+        Engine(
+            scene(NI_Y2O3, effects=ALL_EFFECTS, atmosphere="air", time="6 min", particles=64)
+        ).run()
 
 
 def test_encapsulation_code_is_not_called_for_welding_alone(monkeypatch):
     def refuse(*args, **kwargs):
         raise AssertionError("A-B-A code ran without the encapsulation effect")
+
     monkeypatch.setattr(Coalescence, "_encapsulation_pairs", refuse)
-    ds = run_scene(scene(CU_NB, effects=("deformation", "hardening", "welding", "fracture"), time="6 min"))
+    ds = run_scene(
+        scene(CU_NB, effects=("deformation", "hardening", "welding", "fracture"), time="6 min")
+    )
     assert "encapsulation_rate" not in ds and "weld_rate" in ds
     with pytest.raises(AssertionError, match="A-B-A code ran"):
         run_scene(scene(CU_NB, effects=("deformation", "hardening", "encapsulation"), time="6 min"))
@@ -215,15 +261,19 @@ def _final_hardness(s, seeds):
 
 
 def test_the_path_without_pairing_agrees_in_distribution_with_the_full_path():
-    common = dict(time="4 min", interval="1 min", particles=512,
-                  numerics={"catch_probability": 0.5})
+    common = dict(
+        time="4 min", interval="1 min", particles=512, numerics={"catch_probability": 0.5}
+    )
     cheap = scene(effects=("deformation", "hardening"), **common)
     assert not Engine(cheap).pairing
     # The full path with welds and fractures made impossible: no clean metal matches
     # (J -> 1e-12) and no strain reaches the fracture strain.
-    full = scene(effects=("deformation", "hardening", "welding", "fracture"),
-                 powder=({**CU, "fracture_strain": "1e6"},), physics={"matching_constant": 1e-12},
-                 **common)
+    full = scene(
+        effects=("deformation", "hardening", "welding", "fracture"),
+        powder=({**CU, "fracture_strain": "1e6"},),
+        physics={"matching_constant": 1e-12},
+        **common,
+    )
     engine = Engine(full)
     ds = engine.run()
     assert engine.pairing and ds.weld_rate.sum() == 0 and ds.fracture_rate.sum() == 0
@@ -238,8 +288,10 @@ def test_the_path_without_pairing_agrees_in_distribution_with_the_full_path():
     critical = 1.95 * np.sqrt((a.size + b.size) / (a.size * b.size))
     assert statistic < critical
     # and the statistic is sensitive: a harder-hitting mill is told apart
-    faster = _final_hardness(scene(effects=("deformation", "hardening"), mill={"impact_velocity": "5 m/s"},
-                                   **common), range(6))
+    faster = _final_hardness(
+        scene(effects=("deformation", "hardening"), mill={"impact_velocity": "5 m/s"}, **common),
+        range(6),
+    )
     cdf_f = np.searchsorted(np.sort(faster), grid, side="right") / faster.size
     assert np.max(np.abs(cdf_a - cdf_f)) > critical
 

@@ -45,8 +45,9 @@ def scene_id(**mill) -> str:
 def campaign_ids(tmp_path, name="ids", seed=1, description="", velocities='"2 m/s", "3 m/s"'):
     """Scene id by (velocity label, hardness law) for a campaign written with these parts."""
     path = tmp_path / f"{name}-{seed}-{abs(hash((description, velocities)))}.toml"
-    path.write_text(CAMPAIGN.format(name=name, seed=seed, description=description,
-                                    velocities=velocities))
+    path.write_text(
+        CAMPAIGN.format(name=name, seed=seed, description=description, velocities=velocities)
+    )
     campaign = load_campaign(path)
     return {(e.labels["impact_velocity"], e.coords["hardness_law"]): e.id for e in campaign.scenes}
 
@@ -80,17 +81,21 @@ def test_writing_a_preset_value_out_does_not_change_the_id():
     assert scene_id(coating_thickness="100 um") == scene_id()  # the spex-8000 value
 
 
-@pytest.mark.parametrize("change", [
-    {"impact_velocity": "4 m/s"},
-    {"ball_radius": "2.5 mm"},
-    {"preset": "planetary"},
-])
+@pytest.mark.parametrize(
+    "change",
+    [
+        {"impact_velocity": "4 m/s"},
+        {"ball_radius": "2.5 mm"},
+        {"preset": "planetary"},
+    ],
+)
 def test_a_physical_change_changes_the_id(change):
     assert scene_id(**change) != scene_id()
 
 
-@pytest.mark.parametrize("random", [{"seed": 1}, {"replicate": 1},
-                                    {"common_random_numbers": False}])
+@pytest.mark.parametrize(
+    "random", [{"seed": 1}, {"replicate": 1}, {"common_random_numbers": False}]
+)
 def test_random_settings_change_the_id(random):
     assert build_scene(SPEC, **random).digest() != build_scene(SPEC).digest()
 

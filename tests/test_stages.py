@@ -15,12 +15,17 @@ CU_EFFECTS = ["deformation", "hardening", "welding", "fracture", "lamellae"]
 
 
 def cu_scene(velocity="3.9 m/s", time="3 h", interval="1 min", particles=2048, seed=3):
-    return build_scene({
-        "milling_time": time, "output_interval": interval, "effects": CU_EFFECTS,
-        "mill": {"preset": "spex-8000", "impact_velocity": velocity},
-        "powder": [{"material": "Cu", "particle_radius": "25 um", "hardness_law": "voce"}],
-        "numerics": {"particles": particles},
-    }, seed=seed)
+    return build_scene(
+        {
+            "milling_time": time,
+            "output_interval": interval,
+            "effects": CU_EFFECTS,
+            "mill": {"preset": "spex-8000", "impact_velocity": velocity},
+            "powder": [{"material": "Cu", "particle_radius": "25 um", "hardness_law": "voce"}],
+            "numerics": {"particles": particles},
+        },
+        seed=seed,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +34,7 @@ def cu():
 
 
 def _last_third(values):
-    return values[2 * len(values) // 3:]
+    return values[2 * len(values) // 3 :]
 
 
 def test_flattening_comes_first(cu):
@@ -53,12 +58,12 @@ def test_welding_dominates_then_fracture_takes_over(cu):
     peak = np.argmax(d50)
     assert d50[peak] > 2.0 * d50[0]  # particles grow by welding ...
     welds, fractures = cu.weld_rate.values, cu.fracture_rate.values
-    assert welds[1:peak + 1].sum() > fractures[1:peak + 1].sum()
+    assert welds[1 : peak + 1].sum() > fractures[1 : peak + 1].sum()
     # ... then fracture wins: the real particle count rises again after the peak
     count = cu.particles_per_kg.values
     lowest = np.argmin(count)
     assert 0 < lowest < len(count) - 1 and count[-1] > 1.5 * count[lowest]
-    assert fractures[lowest + 1:].sum() > welds[lowest + 1:].sum()
+    assert fractures[lowest + 1 :].sum() > welds[lowest + 1 :].sum()
     assert d50[-1] < 0.7 * d50[peak]
 
 
@@ -87,8 +92,10 @@ def _settling_time(ds):
 
 
 def test_faster_balls_reach_the_steady_state_sooner():
-    times = [_settling_time(run_scene(cu_scene(v, time="4 h", interval="2 min", particles=1024)))
-             for v in ("2 m/s", "3.9 m/s", "5 m/s")]
+    times = [
+        _settling_time(run_scene(cu_scene(v, time="4 h", interval="2 min", particles=1024)))
+        for v in ("2 m/s", "3.9 m/s", "5 m/s")
+    ]
     assert times[0] > times[1] > times[2]
 
 
@@ -99,12 +106,22 @@ def test_weld_probability_is_reported_per_impact(cu):
 
 
 def test_cu_nb_forms_composites_whose_lamellae_refine_logarithmically():
-    ds = run_scene(build_scene({
-        "milling_time": "6 h", "output_interval": "10 min", "effects": CU_EFFECTS,
-        "mill": {"preset": "attritor"},
-        "powder": [{"material": "Cu", "particle_radius": "25 um", "volume_fraction": 0.7},
-                   {"material": "Nb", "particle_radius": "25 um", "volume_fraction": 0.3}],
-        "numerics": {"particles": 1024}}, seed=5))
+    ds = run_scene(
+        build_scene(
+            {
+                "milling_time": "6 h",
+                "output_interval": "10 min",
+                "effects": CU_EFFECTS,
+                "mill": {"preset": "attritor"},
+                "powder": [
+                    {"material": "Cu", "particle_radius": "25 um", "volume_fraction": 0.7},
+                    {"material": "Nb", "particle_radius": "25 um", "volume_fraction": 0.3},
+                ],
+                "numerics": {"particles": 1024},
+            },
+            seed=5,
+        )
+    )
     assert ds.composite_fraction.values[0] == 0 and ds.composite_fraction.values[-1] > 0.9
     thickness = ds.lamella_thickness.values
     assert np.all(np.diff(thickness) < 0)
@@ -118,13 +135,30 @@ def test_cu_nb_forms_composites_whose_lamellae_refine_logarithmically():
 
 
 def test_ni_with_y2o3_shows_encapsulation():
-    ds = run_scene(build_scene({
-        "milling_time": "1 h", "output_interval": "5 min", "atmosphere": "air",
-        "effects": ["deformation", "hardening", "welding", "encapsulation", "fracture", "dispersoids",
-                    "reoxidation"],
-        "powder": [{"material": "Ni", "particle_radius": "25 um", "volume_fraction": 0.99},
-                   {"material": "Y2O3", "particle_radius": "5 um", "volume_fraction": 0.01}],
-        "numerics": {"particles": 1024}}, seed=5))
+    ds = run_scene(
+        build_scene(
+            {
+                "milling_time": "1 h",
+                "output_interval": "5 min",
+                "atmosphere": "air",
+                "effects": [
+                    "deformation",
+                    "hardening",
+                    "welding",
+                    "encapsulation",
+                    "fracture",
+                    "dispersoids",
+                    "reoxidation",
+                ],
+                "powder": [
+                    {"material": "Ni", "particle_radius": "25 um", "volume_fraction": 0.99},
+                    {"material": "Y2O3", "particle_radius": "5 um", "volume_fraction": 0.01},
+                ],
+                "numerics": {"particles": 1024},
+            },
+            seed=5,
+        )
+    )
     assert ds.encapsulation_rate.values[1:].sum() > 0
     assert ds.composite_fraction.values[-1] > 0.5
     # Y2O3 is harder than Ni and never deforms: it is encapsulated, not welded A-A

@@ -187,12 +187,19 @@ def test_scene_files_read_back_identical(tmp_path):
     from model.scene import build_scene
     from sweep.store import load_netcdf, write_scene_netcdf
 
-    scene = build_scene({
-        "milling_time": "2 min", "output_interval": "1 min",
-        "effects": ["deformation", "hardening", "welding", "fracture", "lamellae"],
-        "powder": [{"material": "Cu", "particle_radius": "25 um", "volume_fraction": 0.6},
-                   {"material": "Nb", "particle_radius": "25 um", "volume_fraction": 0.4}],
-        "numerics": {"particles": 32}}, seed=1)
+    scene = build_scene(
+        {
+            "milling_time": "2 min",
+            "output_interval": "1 min",
+            "effects": ["deformation", "hardening", "welding", "fracture", "lamellae"],
+            "powder": [
+                {"material": "Cu", "particle_radius": "25 um", "volume_fraction": 0.6},
+                {"material": "Nb", "particle_radius": "25 um", "volume_fraction": 0.4},
+            ],
+            "numerics": {"particles": 32},
+        },
+        seed=1,
+    )
     ds = run_scene(scene)
     path = tmp_path / "scene.nc"
     write_scene_netcdf(ds, path)

@@ -21,7 +21,15 @@ from model.effects.reoxidation import Reoxidation
 
 #: Order in which processes run within a time step.
 PROCESS_ORDER: tuple[type[Process], ...] = (
-    ImpactAngle, Deformation, Hardening, Exposure, Reoxidation, Fracture, Dispersoids, Coalescence, Lamellae,
+    ImpactAngle,
+    Deformation,
+    Hardening,
+    Exposure,
+    Reoxidation,
+    Fracture,
+    Dispersoids,
+    Coalescence,
+    Lamellae,
 )
 
 WELDING = ("welding", "encapsulation")  # either weld mechanism satisfies a requirement
@@ -41,7 +49,11 @@ class Effect:
 
 
 def _needs_air(scene):
-    return None if scene.atmosphere == "air" else "needs atmosphere = 'air' (reoxidation happens in air)"
+    return (
+        None
+        if scene.atmosphere == "air"
+        else "needs atmosphere = 'air' (reoxidation happens in air)"
+    )
 
 
 def _needs_dispersoid(scene):
@@ -50,31 +62,89 @@ def _needs_dispersoid(scene):
     return "needs a species with dispersoid = true (e.g. material = 'Y2O3')"
 
 
-EFFECTS: dict[str, Effect] = {e.name: e for e in (
-    Effect("deformation", "approach and strain across the contact zone, flattening", "1, 4, 19-21",
-           (), (Deformation,), tuple(Deformation.counters)),
-    Effect("hardening", "work hardening by each species' hardness law, capped at the media", "2-3",
-           ("deformation",), (Hardening,), ("species_hardness_mean (two or more species)",)),
-    Effect("welding", "A-A cold welding of particles of comparable hardness", "5-9, 22",
-           ("deformation",), (Exposure, Coalescence), ("weld_rate", "weld_probability"),
-           changes_population=True),
-    Effect("encapsulation", "A-B-A encapsulation of small hard particles by soft ones", "5-9, 22",
-           ("deformation",), (Exposure, Coalescence), ("encapsulation_rate", "encapsulation_probability"),
-           changes_population=True),
-    Effect("fracture", "forging fracture of ductile and brittle particles", "11-16",
-           ("deformation",), (Fracture,), ("fracture_rate", "fracture_probability", *Fracture.counters),
-           changes_population=True),
-    Effect("reoxidation", "re-covering of bared metal between impacts in air", "10",
-           ("deformation", WELDING), (Reoxidation,), tuple(Reoxidation.counters), _needs_air,
-           "atmosphere = 'air'"),
-    Effect("dispersoids", "dispersoids obstructing and prising apart welds", "5, 7 (n_d terms)",
-           ("deformation", WELDING), (Dispersoids,), tuple(Dispersoids.counters), _needs_dispersoid,
-           "a species with dispersoid = true"),
-    Effect("impact_angle", "oblique impacts: tangential forces and reduced approach", "7-8, A1-A20",
-           ("deformation",), (ImpactAngle,)),
-    Effect("lamellae", "refinement of the layered structure welds build", "19-21 on layers",
-           ("deformation", WELDING), (Lamellae,), tuple(Lamellae.outputs)),
-)}
+EFFECTS: dict[str, Effect] = {
+    e.name: e
+    for e in (
+        Effect(
+            "deformation",
+            "approach and strain across the contact zone, flattening",
+            "1, 4, 19-21",
+            (),
+            (Deformation,),
+            tuple(Deformation.counters),
+        ),
+        Effect(
+            "hardening",
+            "work hardening by each species' hardness law, capped at the media",
+            "2-3",
+            ("deformation",),
+            (Hardening,),
+            ("species_hardness_mean (two or more species)",),
+        ),
+        Effect(
+            "welding",
+            "A-A cold welding of particles of comparable hardness",
+            "5-9, 22",
+            ("deformation",),
+            (Exposure, Coalescence),
+            ("weld_rate", "weld_probability"),
+            changes_population=True,
+        ),
+        Effect(
+            "encapsulation",
+            "A-B-A encapsulation of small hard particles by soft ones",
+            "5-9, 22",
+            ("deformation",),
+            (Exposure, Coalescence),
+            ("encapsulation_rate", "encapsulation_probability"),
+            changes_population=True,
+        ),
+        Effect(
+            "fracture",
+            "forging fracture of ductile and brittle particles",
+            "11-16",
+            ("deformation",),
+            (Fracture,),
+            ("fracture_rate", "fracture_probability", *Fracture.counters),
+            changes_population=True,
+        ),
+        Effect(
+            "reoxidation",
+            "re-covering of bared metal between impacts in air",
+            "10",
+            ("deformation", WELDING),
+            (Reoxidation,),
+            tuple(Reoxidation.counters),
+            _needs_air,
+            "atmosphere = 'air'",
+        ),
+        Effect(
+            "dispersoids",
+            "dispersoids obstructing and prising apart welds",
+            "5, 7 (n_d terms)",
+            ("deformation", WELDING),
+            (Dispersoids,),
+            tuple(Dispersoids.counters),
+            _needs_dispersoid,
+            "a species with dispersoid = true",
+        ),
+        Effect(
+            "impact_angle",
+            "oblique impacts: tangential forces and reduced approach",
+            "7-8, A1-A20",
+            ("deformation",),
+            (ImpactAngle,),
+        ),
+        Effect(
+            "lamellae",
+            "refinement of the layered structure welds build",
+            "19-21 on layers",
+            ("deformation", WELDING),
+            (Lamellae,),
+            tuple(Lamellae.outputs),
+        ),
+    )
+}
 
 
 class EffectError(ValueError):
@@ -82,7 +152,11 @@ class EffectError(ValueError):
 
 
 def _describe(requirement) -> str:
-    return " or ".join(repr(r) for r in requirement) if isinstance(requirement, tuple) else repr(requirement)
+    return (
+        " or ".join(repr(r) for r in requirement)
+        if isinstance(requirement, tuple)
+        else repr(requirement)
+    )
 
 
 def check_effects(scene, path: str = "effects") -> tuple[str, ...]:

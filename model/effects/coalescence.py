@@ -47,14 +47,21 @@ class Coalescence(Process):
     def output_vars(self, engine):
         variables = {}
         if self.aa:
-            variables["weld_rate"] = Var(("time",), "s-1 kg-1", "A-A cold welds per second per kilogram of powder")
-            variables["weld_probability"] = Var(("time",), "1", "fraction of particle-impacts that end in an A-A weld")
+            variables["weld_rate"] = Var(
+                ("time",), "s-1 kg-1", "A-A cold welds per second per kilogram of powder"
+            )
+            variables["weld_probability"] = Var(
+                ("time",), "1", "fraction of particle-impacts that end in an A-A weld"
+            )
         if self.aba:
-            variables["encapsulation_rate"] = Var(("time",), "s-1 kg-1",
-                                                  "A-B-A encapsulations per second per kilogram of powder")
-            variables["encapsulation_probability"] = Var(("time",), "1",
-                                                         "fraction of particle-impacts of the soft particle "
-                                                         "that encapsulate hard ones")
+            variables["encapsulation_rate"] = Var(
+                ("time",), "s-1 kg-1", "A-B-A encapsulations per second per kilogram of powder"
+            )
+            variables["encapsulation_probability"] = Var(
+                ("time",),
+                "1",
+                "fraction of particle-impacts of the soft particle that encapsulate hard ones",
+            )
         return variables
 
     def impact(self, ctx):
@@ -68,12 +75,17 @@ class Coalescence(Process):
         major = rad / np.cbrt(pop["shape"][both])  # c = R_p f^(-1/3), Eq. 18
         exposed = pop["exposed_fraction"][both]
         sigma = self._members(strength(ctx, pop["hardness"][ctx.slots], is_ductile(ctx)), pairs)
-        delta = self._members(self.compliance_factor * hertz_compliance(
-            ctx.mix("elastic_modulus"), ctx.mix("poisson_ratio")), pairs)
+        delta = self._members(
+            self.compliance_factor
+            * hertz_compliance(ctx.mix("elastic_modulus"), ctx.mix("poisson_ratio")),
+            pairs,
+        )
         first, second = slice(0, pairs), slice(pairs, 2 * pairs)
 
         # A-A: contact of the smaller particle (r_p = its c, R_p = its radius).
-        smaller = np.where(volume[first] <= volume[second], np.arange(pairs), np.arange(pairs, 2 * pairs))
+        smaller = np.where(
+            volume[first] <= volume[second], np.arange(pairs), np.arange(pairs, 2 * pairs)
+        )
         inner = smaller
         x1, x2 = exposed[first], exposed[second]
         weld_strength = np.minimum(sigma[first], sigma[second])
@@ -84,7 +96,9 @@ class Coalescence(Process):
         encapsulate = None
         if self.aba:
             # A-B-A: the hard particle inside the soft one; the soft metal bonds to itself.
-            soft = np.where(hardness[first] <= hardness[second], np.arange(pairs), np.arange(pairs, 2 * pairs))
+            soft = np.where(
+                hardness[first] <= hardness[second], np.arange(pairs), np.arange(pairs, 2 * pairs)
+            )
             hard = np.where(soft < pairs, soft + pairs, soft - pairs)
             encapsulate = self._encapsulation_pairs(hardness, volume, soft, hard)
             inner = np.where(encapsulate, hard, smaller)
@@ -95,8 +109,11 @@ class Coalescence(Process):
             pair_delta = np.where(encapsulate, delta[hard], pair_delta)
             if shares is not None:
                 dispersoid = self._members(ctx.values["dispersoid_fraction"], pairs)
-                shares = np.where(encapsulate, interface_dispersoid_fraction(dispersoid[soft], dispersoid[soft]),
-                                  shares)
+                shares = np.where(
+                    encapsulate,
+                    interface_dispersoid_fraction(dispersoid[soft], dispersoid[soft]),
+                    shares,
+                )
             attempt &= encapsulate | self.aa
         elif not self.aa:
             return
@@ -110,11 +127,23 @@ class Coalescence(Process):
 
         area = weld_area(plastic_radius, x1, x2, covered, self.matching)
         if self.count_blocked:
-            engine.count("validity_weld_blocked_by_dispersoids", (area.value <= 0.0) & attempt & (x1 * x2 > 0.0))
-        holds = weld_holds(weld_force(area.value, weld_strength),
-                           elastic_recovery_force(plastic_radius, pair_hardness, rad[inner], pair_delta,
-                                                  covered, tan_theta, PLASTIC_COMPLIANCE_RATIO),
-                           shear_force(plastic_radius, pair_hardness, tan_theta, PLASTIC_COMPLIANCE_RATIO))
+            engine.count(
+                "validity_weld_blocked_by_dispersoids",
+                (area.value <= 0.0) & attempt & (x1 * x2 > 0.0),
+            )
+        holds = weld_holds(
+            weld_force(area.value, weld_strength),
+            elastic_recovery_force(
+                plastic_radius,
+                pair_hardness,
+                rad[inner],
+                pair_delta,
+                covered,
+                tan_theta,
+                PLASTIC_COMPLIANCE_RATIO,
+            ),
+            shear_force(plastic_radius, pair_hardness, tan_theta, PLASTIC_COMPLIANCE_RATIO),
+        )
         welded = np.flatnonzero(holds & attempt & (area.value > 0.0))
         if welded.size == 0:
             return
@@ -122,7 +151,12 @@ class Coalescence(Process):
             engine.weld(ctx, welded, welded + pairs, np.zeros(welded.size, dtype=bool))
             return
         enc = encapsulate[welded]
-        engine.weld(ctx, np.where(enc, soft[welded], welded), np.where(enc, hard[welded], welded + pairs), enc)
+        engine.weld(
+            ctx,
+            np.where(enc, soft[welded], welded),
+            np.where(enc, hard[welded], welded + pairs),
+            enc,
+        )
 
     def _encapsulation_pairs(self, hardness, volume, soft, hard):
         """A-B-A pairs: the hard particle is much harder than the soft one, and smaller."""
@@ -144,7 +178,9 @@ class Coalescence(Process):
     def _plastic_zone(self, ctx):
         """Radius of the collision's plastic zone (Table A1's contact radius) per caught pair."""
         mill = self.engine.scene.mill
-        alpha0 = centre_approach(mill.impact_velocity, mill.ball_radius, mill.ball_density, ctx.coating_hardness)
+        alpha0 = centre_approach(
+            mill.impact_velocity, mill.ball_radius, mill.ball_density, ctx.coating_hardness
+        )
         factor = np.broadcast_to(ctx.values.get("approach_factor", 1.0), ctx.slots.shape)
         return contact_radius(alpha0 * factor, mill.ball_radius)
 
@@ -153,7 +189,11 @@ class Coalescence(Process):
         per_kg_s = 1.0 / (engine.record_interval * engine.scene.mill.powder_charge) if k else 0.0
         if self.aa:
             out["weld_rate"][k] = engine.tally["welds"] * per_kg_s
-            out["weld_probability"][k] = 2.0 * engine.tally["welds"] / impacts if impacts > 0 else 0.0
+            out["weld_probability"][k] = (
+                2.0 * engine.tally["welds"] / impacts if impacts > 0 else 0.0
+            )
         if self.aba:
             out["encapsulation_rate"][k] = engine.tally["encapsulations"] * per_kg_s
-            out["encapsulation_probability"][k] = engine.tally["encapsulations"] / impacts if impacts > 0 else 0.0
+            out["encapsulation_probability"][k] = (
+                engine.tally["encapsulations"] / impacts if impacts > 0 else 0.0
+            )

@@ -25,17 +25,24 @@ class Deformation(Process):
     counters = {
         "validity_approach_reaches_coating": Counter(
             "particle-impacts whose approach (Eq. 1) reached 95 % of the coating thickness; "
-            "strain capped (Eq. 4)", "domain"),
+            "strain capped (Eq. 4)",
+            "domain",
+        ),
         "validity_media_hardness_reached": Counter(
-            "particle-impacts of powder as hard as the grinding media", "domain"),
+            "particle-impacts of powder as hard as the grinding media", "domain"
+        ),
         "validity_dynamic_fracture_regime": Counter(
             "particle-impacts at strain rates above the dynamic-fracture limit, where the "
-            "collision analysis does not apply", "domain"),
+            "collision analysis does not apply",
+            "domain",
+        ),
         "validity_shape_factor_floor": Counter(
-            "particle-impacts that flattened a particle to the shape-factor floor (1e-6)", "domain"),
+            "particle-impacts that flattened a particle to the shape-factor floor (1e-6)", "domain"
+        ),
         "validity_particle_thicker_than_coating": Counter(
             "particle-impacts of particles thicker (2b) than the coating; Eq. 4 used their thickness",
-            "information"),
+            "information",
+        ),
     }
 
     def allocate(self, engine):
@@ -47,7 +54,9 @@ class Deformation(Process):
     def impact(self, ctx):
         engine, mill, pop, slots = self.engine, self.mill, self.engine.pop, ctx.slots
         hardness = pop["hardness"][slots]
-        zone = centre_approach(mill.impact_velocity, mill.ball_radius, mill.ball_density, ctx.coating_hardness)
+        zone = centre_approach(
+            mill.impact_velocity, mill.ball_radius, mill.ball_density, ctx.coating_hardness
+        )
         own = centre_approach(mill.impact_velocity, mill.ball_radius, mill.ball_density, hardness)
         factor = ctx.values.get("approach_factor", 1.0)
         alpha = factor * np.maximum(own - ctx.values["position"] * zone, 0.0)
@@ -56,16 +65,25 @@ class Deformation(Process):
         # A particle thicker than the coating is the coating where it lies (Eq. 4 with its 2b).
         thickness = 2.0 * rad * np.square(np.cbrt(pop["shape"][slots]))  # 2b, Eq. 18
         thick = thickness > mill.coating_thickness
-        strain = coating_strain(alpha, np.maximum(thickness, mill.coating_thickness), self.max_strain)
+        strain = coating_strain(
+            alpha, np.maximum(thickness, mill.coating_thickness), self.max_strain
+        )
         ctx.values["strain"] = strain.value
         engine.count("validity_approach_reaches_coating", strain.clamped)
         engine.count("validity_particle_thicker_than_coating", thick)
         engine.count("validity_media_hardness_reached", hardness >= mill.media_hardness)
         tan_theta = ctx.values.get("tan_theta", 0.0)
-        frequency = plastic_stage_frequency(mill.ball_radius, mill.ball_density, ctx.coating_hardness,
-                                            tan_theta, PLASTIC_COMPLIANCE_RATIO)
-        engine.count("validity_dynamic_fracture_regime",
-                     strain.value > self.rate_limit * compression_duration(frequency))
+        frequency = plastic_stage_frequency(
+            mill.ball_radius,
+            mill.ball_density,
+            ctx.coating_hardness,
+            tan_theta,
+            PLASTIC_COMPLIANCE_RATIO,
+        )
+        engine.count(
+            "validity_dynamic_fracture_regime",
+            strain.value > self.rate_limit * compression_duration(frequency),
+        )
         ductile = is_ductile(ctx)
         shape = shape_after_strain(pop["shape"][slots], strain.value)
         pop["shape"][slots] = np.where(ductile, shape.value, pop["shape"][slots])

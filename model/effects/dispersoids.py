@@ -15,7 +15,8 @@ class Dispersoids(Process):
     counters = {
         "validity_weld_blocked_by_dispersoids": Counter(
             "weld attempts whose dispersoids covered all the matching clean metal (Eq. 5 area 0)",
-            "information"),
+            "information",
+        ),
     }
 
     def impact(self, ctx):

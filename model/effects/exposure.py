@@ -21,7 +21,9 @@ class Exposure(Process):
 
     def allocate(self, engine):
         pop = engine.pop
-        pop.allocate("surface_area", surface_area(radius(pop.volume), pop["shape"]).value, "exposure")
+        pop.allocate(
+            "surface_area", surface_area(radius(pop.volume), pop["shape"]).value, "exposure"
+        )
         pop.allocate("exposed_fraction", np.zeros(engine.pop.n), "exposure")
         self.mode = engine.scene.physics.exposure
 
@@ -32,14 +34,18 @@ class Exposure(Process):
         ctx.values["exposure_before"] = before  # Z_(i-1) of Eq. 10
         # "impact": the surface before this impact counts as covered (Section V's S_i).
         carried = before if self.mode != "impact" else 0.0
-        pop["exposed_fraction"][slots] = np.clip(1.0 - (1.0 - carried) * pop["surface_area"][slots] / area, 0.0, 1.0)
+        pop["exposed_fraction"][slots] = np.clip(
+            1.0 - (1.0 - carried) * pop["surface_area"][slots] / area, 0.0, 1.0
+        )
         pop["surface_area"][slots] = area
 
     def merge(self, ctx, a, b, into, encapsulated):
         """A-A: the new surface carries the parents' oxide in proportion (area-weighted x).
         A-B-A: the hard particles are inside; the surface is the soft particle's."""
         pop = self.engine.pop
-        oxide = (1.0 - a["exposed_fraction"]) * a["surface_area"] + (1.0 - b["exposed_fraction"]) * b["surface_area"]
+        oxide = (1.0 - a["exposed_fraction"]) * a["surface_area"] + (
+            1.0 - b["exposed_fraction"]
+        ) * b["surface_area"]
         mixed = 1.0 - oxide / (a["surface_area"] + b["surface_area"])
         pop["exposed_fraction"][into] = np.where(encapsulated, a["exposed_fraction"], mixed)
         if self.mode == "since_formation":

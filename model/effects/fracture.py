@@ -27,22 +27,31 @@ class Fracture(Process):
     state = ("formation_strain",)
     reads = ("strain", "hardness", "volume", "shape")
     outputs = {
-        "fracture_rate": Var(("time",), "s-1 kg-1", "forging fractures per second per kilogram of powder"),
-        "fracture_probability": Var(("time",), "1", "fraction of particle-impacts that end in a fracture"),
+        "fracture_rate": Var(
+            ("time",), "s-1 kg-1", "forging fractures per second per kilogram of powder"
+        ),
+        "fracture_probability": Var(
+            ("time",), "1", "fraction of particle-impacts that end in a fracture"
+        ),
     }
     counters = {
         "validity_below_comminution_limit": Counter(
             "particle-impacts of particles below their comminution limit (Eq. 16: no forging fracture)",
-            "information"),
+            "information",
+        ),
     }
 
     def allocate(self, engine):
         engine.pop.allocate("formation_strain", np.zeros(engine.pop.n), "fracture")
         props = engine.props
-        props["critical_j"] = critical_j_integral(props["fracture_toughness"], props["elastic_modulus"])
-        props["critical_strain"] = np.where(props["ductile"] > 0.5,
-                                            ductile_critical_strain(props["fracture_strain"]),
-                                            brittle_critical_strain(props["fracture_strain"], props["poisson_ratio"]))
+        props["critical_j"] = critical_j_integral(
+            props["fracture_toughness"], props["elastic_modulus"]
+        )
+        props["critical_strain"] = np.where(
+            props["ductile"] > 0.5,
+            ductile_critical_strain(props["fracture_strain"]),
+            brittle_critical_strain(props["fracture_strain"], props["poisson_ratio"]),
+        )
 
     def impact(self, ctx):
         engine, pop, slots = self.engine, self.engine.pop, ctx.slots
@@ -50,11 +59,16 @@ class Fracture(Process):
         ductile = is_ductile(ctx)
         accumulated = np.where(ductile, pop["formation_strain"][slots] + strain, 0.0)
         pop["formation_strain"][slots] = accumulated
-        log_ac = log_critical_crack_length(ctx.mix("critical_j"), ctx.mix("strength_coefficient"),
-                                           ctx.mix("hardening_exponent"),
-                                           strength(ctx, pop["hardness"][slots], ductile))
+        log_ac = log_critical_crack_length(
+            ctx.mix("critical_j"),
+            ctx.mix("strength_coefficient"),
+            ctx.mix("hardening_exponent"),
+            strength(ctx, pop["hardness"][slots], ductile),
+        )
         log_q = comminution_parameter(log_ac, ctx.values["radius"], pop["shape"][slots])
-        decision = forging_fracture(log_q, ctx.mix("critical_strain"), np.where(ductile, accumulated, strain))
+        decision = forging_fracture(
+            log_q, ctx.mix("critical_strain"), np.where(ductile, accumulated, strain)
+        )
         engine.count("validity_below_comminution_limit", decision.clamped)
         fractured = np.flatnonzero(decision.value)
         if fractured.size:
@@ -68,11 +82,15 @@ class Fracture(Process):
             self.engine.pop["formation_strain"][into] = 0.0
         else:
             share = b["volume"] / (a["volume"] + b["volume"])
-            self.engine.pop["formation_strain"][into] = ((1 - share) * a["formation_strain"]
-                                                         + share * b["formation_strain"])
+            self.engine.pop["formation_strain"][into] = (1 - share) * a[
+                "formation_strain"
+            ] + share * b["formation_strain"]
 
     def record(self, engine, out, k):
         impacts = engine.tally["impacts"]
-        out["fracture_rate"][k] = engine.tally["fractures"] / (engine.record_interval * engine.scene.mill.powder_charge) \
-            if k else 0.0
+        out["fracture_rate"][k] = (
+            engine.tally["fractures"] / (engine.record_interval * engine.scene.mill.powder_charge)
+            if k
+            else 0.0
+        )
         out["fracture_probability"][k] = engine.tally["fractures"] / impacts if impacts > 0 else 0.0

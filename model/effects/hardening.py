@@ -25,8 +25,13 @@ class Hardening(Process):
 
     def species_hardness(self, strain) -> np.ndarray:
         """Hardness of each species at `strain` (rows: particles, columns: species)."""
-        return np.stack([capped_hardness(law, strain[:, s], self.media, **params).value
-                         for s, (law, params) in enumerate(self.laws)], axis=1)
+        return np.stack(
+            [
+                capped_hardness(law, strain[:, s], self.media, **params).value
+                for s, (law, params) in enumerate(self.laws)
+            ],
+            axis=1,
+        )
 
     def particle_hardness(self, strain, composition):
         by_species = self.species_hardness(strain)
@@ -58,8 +63,11 @@ class Hardening(Process):
     def output_vars(self, engine):
         if engine.species < 2:
             return {}
-        return {"species_hardness_mean": Var(("time", "species"), "Pa",
-                                             "volume-weighted mean hardness of each species")}
+        return {
+            "species_hardness_mean": Var(
+                ("time", "species"), "Pa", "volume-weighted mean hardness of each species"
+            )
+        }
 
     def record(self, engine, out, k):
         if engine.species < 2:
@@ -68,5 +76,9 @@ class Hardening(Process):
         held = pop.held_volume()[:, None] * pop["composition"]
         hardness = self.species_hardness(pop["species_strain"])
         total = np.sum(held, axis=0)
-        out["species_hardness_mean"][k] = np.divide(np.sum(held * hardness, axis=0), total,
-                                                    out=engine.props["hardness"].copy(), where=total > 0)
+        out["species_hardness_mean"][k] = np.divide(
+            np.sum(held * hardness, axis=0),
+            total,
+            out=engine.props["hardness"].copy(),
+            where=total > 0,
+        )

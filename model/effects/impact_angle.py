@@ -27,6 +27,9 @@ class ImpactAngle(Process):
             theta = np.arcsin(np.sqrt(self.stream.random(self.engine.pop.n)))[ctx.key]
         else:
             theta = np.full(len(ctx.slots), mill.impact_angle)
-        ctx.values["tan_theta"] = effective_tangent(theta, PLASTIC_COMPLIANCE_RATIO, mill.friction_coefficient)
-        ctx.values["approach_factor"] = oblique_approach_factor(theta, PLASTIC_COMPLIANCE_RATIO,
-                                                                mill.friction_coefficient)
+        ctx.values["tan_theta"] = effective_tangent(
+            theta, PLASTIC_COMPLIANCE_RATIO, mill.friction_coefficient
+        )
+        ctx.values["approach_factor"] = oblique_approach_factor(
+            theta, PLASTIC_COMPLIANCE_RATIO, mill.friction_coefficient
+        )

@@ -17,8 +17,11 @@ class Lamellae(Process):
     """
 
     state = ("layers",)
-    outputs = {"lamella_thickness": Var(("time",), "m",
-                                        "volume-weighted mean thickness of welded layers (2b / layers)")}
+    outputs = {
+        "lamella_thickness": Var(
+            ("time",), "m", "volume-weighted mean thickness of welded layers (2b / layers)"
+        )
+    }
 
     def allocate(self, engine):
         engine.pop.allocate("layers", np.ones(engine.pop.n), "lamellae")

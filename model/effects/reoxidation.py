@@ -20,9 +20,11 @@ class Reoxidation(Process):
     counters = {
         "validity_oxide_coverage_saturated": Counter(
             "particle-impacts after an interval longer than full oxide coverage (zeta = 1, Eq. 10)",
-            "information"),
+            "information",
+        ),
         "validity_oxide_exceeds_exposure": Counter(
-            "particle-impacts where Eq. 10 fell below zero exposed metal (held at 0)", "information"),
+            "particle-impacts where Eq. 10 fell below zero exposed metal (held at 0)", "information"
+        ),
     }
 
     def allocate(self, engine):
@@ -32,7 +34,9 @@ class Reoxidation(Process):
     def impact(self, ctx):
         engine, pop, slots = self.engine, self.engine.pop, ctx.slots
         zeta = coverage_fraction(ctx.t - pop["last_impact_time"][slots], self.full)
-        net = reoxidised_exposed_fraction(pop["exposed_fraction"][slots], ctx.values["exposure_before"], zeta.value)
+        net = reoxidised_exposed_fraction(
+            pop["exposed_fraction"][slots], ctx.values["exposure_before"], zeta.value
+        )
         pop["exposed_fraction"][slots] = net.value
         pop["last_impact_time"][slots] = ctx.t
         engine.count("validity_oxide_coverage_saturated", zeta.clamped)

@@ -74,7 +74,9 @@ class Engine:
         self.target = int(scene.numerics.particles)
         if self.target < self.species:
             raise ValueError("numerics.particles must be at least the number of species")
-        self.props = {name: np.array([float(s[name]) for s in scene.powder]) for name in SPECIES_PROPERTIES}
+        self.props = {
+            name: np.array([float(s[name]) for s in scene.powder]) for name in SPECIES_PROPERTIES
+        }
         self.pop = self._initial_population()
         self.streams = make_streams(scene)
         self.counters: dict[str, int] = {}
@@ -246,8 +248,10 @@ class Engine:
 
     def _allocate_outputs(self, n_times):
         sizes = {"time": n_times, "species": self.species, "size_bin": statistics.SIZE_BINS}
-        out = {name: np.zeros([sizes[d] for d in var.dims], dtype=var.dtype)
-               for name, var in self.output_vars().items()}
+        out = {
+            name: np.zeros([sizes[d] for d in var.dims], dtype=var.dtype)
+            for name, var in self.output_vars().items()
+        }
         for name in self.counters:
             out[name] = np.zeros(n_times, dtype=np.int64)
         return out
@@ -268,8 +272,11 @@ class Engine:
             data[name] = (var.dims, out[name], {"units": var.units, "long_name": var.long_name})
         for process in self.processes:
             for name, counter in process.counter_vars(self).items():
-                data[name] = (("time",), out[name], {
-                    "units": "1", "long_name": counter.long_name, "validity_kind": counter.kind})
+                data[name] = (
+                    ("time",),
+                    out[name],
+                    {"units": "1", "long_name": counter.long_name, "validity_kind": counter.kind},
+                )
         coords = statistics.coordinates(self, times)
         attrs = {
             "title": "masweep milling-time evolution of one scene",
@@ -304,9 +311,18 @@ def catch_rate(mill, coating_hardness: float, powder_density: float) -> float:
     Trapped powder per collision: the deformed zone of Eq. 1 (area pi R alpha0, the zero of
     Eq. 1) times both coatings (2 h0) times the packing fraction (READING-NOTES 6).
     """
-    alpha0 = centre_approach(mill.impact_velocity, mill.ball_radius, mill.ball_density, coating_hardness)
-    trapped = (mill.packing_fraction * np.pi * mill.ball_radius * alpha0
-               * 2.0 * mill.coating_thickness * powder_density)
+    alpha0 = centre_approach(
+        mill.impact_velocity, mill.ball_radius, mill.ball_density, coating_hardness
+    )
+    trapped = (
+        mill.packing_fraction
+        * np.pi
+        * mill.ball_radius
+        * alpha0
+        * 2.0
+        * mill.coating_thickness
+        * powder_density
+    )
     return mill.collision_frequency * trapped / mill.powder_charge
 
 

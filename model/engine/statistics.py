@@ -23,13 +23,16 @@ def core_outputs(engine) -> dict[str, Var]:
         "shape_factor_mean": Var(("time",), "1", "volume-weighted mean shape factor b/c"),
         "particles_per_kg": Var(("time",), "kg-1", "real particles per kilogram of powder"),
         "mass": Var(("time", "species"), "kg", "powder mass of each species (conserved)"),
-        "size_distribution": Var(("time", "size_bin"), "1", "volume fraction of powder in each size bin"),
+        "size_distribution": Var(
+            ("time", "size_bin"), "1", "volume fraction of powder in each size bin"
+        ),
         "impacts_per_particle": Var(("time",), "1", "expected impacts per particle since t = 0"),
         "impact_interval": Var(("time",), "s", "mean time between impacts of a given particle"),
     }
     if engine.species > 1:
-        outputs["composite_fraction"] = Var(("time",), "1",
-                                            "volume fraction of powder in particles of two or more species")
+        outputs["composite_fraction"] = Var(
+            ("time",), "1", "volume fraction of powder in particles of two or more species"
+        )
     return outputs
 
 
@@ -49,16 +52,22 @@ def record_core(engine, out, k) -> None:
     held = pop.held_volume()
     radius = np.cbrt(0.75 / np.pi * pop.volume)
     diameter = 2.0 * radius
-    out["d10"][k], out["d50"][k], out["d90"][k] = weighted_quantiles(diameter, held, [0.1, 0.5, 0.9])
+    out["d10"][k], out["d50"][k], out["d90"][k] = weighted_quantiles(
+        diameter, held, [0.1, 0.5, 0.9]
+    )
     hardness = pop["hardness"]
     out["hardness_mean"][k] = weighted_mean(hardness, held)
     out["hardness_p10"][k], out["hardness_p50"][k], out["hardness_p90"][k] = weighted_quantiles(
-        hardness, held, [0.1, 0.5, 0.9])
+        hardness, held, [0.1, 0.5, 0.9]
+    )
     out["shape_factor_mean"][k] = weighted_mean(pop["shape"], held)
     out["particles_per_kg"][k] = pop.weight * pop.n / engine.scene.mill.powder_charge
     out["mass"][k] = species_mass(engine)
-    histogram, _ = np.histogram(np.clip(diameter, SIZE_BIN_EDGES[0], SIZE_BIN_EDGES[-1] * (1 - 1e-12)),
-                                bins=SIZE_BIN_EDGES, weights=held)
+    histogram, _ = np.histogram(
+        np.clip(diameter, SIZE_BIN_EDGES[0], SIZE_BIN_EDGES[-1] * (1 - 1e-12)),
+        bins=SIZE_BIN_EDGES,
+        weights=held,
+    )
     out["size_distribution"][k] = histogram / np.sum(held)
     out["impacts_per_particle"][k] = engine.impacts_per_particle
     out["impact_interval"][k] = 1.0 / engine.catch_rate(engine.coating_hardness())
@@ -70,9 +79,25 @@ def record_core(engine, out, k) -> None:
 def coordinates(engine, times) -> dict:
     centres = np.sqrt(SIZE_BIN_EDGES[:-1] * SIZE_BIN_EDGES[1:])
     return {
-        "time": ("time", times, {"units": "s", "long_name": "milling time", "standard_name": "time"}),
+        "time": (
+            "time",
+            times,
+            {"units": "s", "long_name": "milling time", "standard_name": "time"},
+        ),
         "species": ("species", list(engine.scene.species), {"long_name": "powder species"}),
-        "size_bin": ("size_bin", centres, {"units": "m", "long_name": "particle diameter (bin centre)"}),
-        "size_bin_lower": ("size_bin", SIZE_BIN_EDGES[:-1], {"units": "m", "long_name": "lower bin edge"}),
-        "size_bin_upper": ("size_bin", SIZE_BIN_EDGES[1:], {"units": "m", "long_name": "upper bin edge"}),
+        "size_bin": (
+            "size_bin",
+            centres,
+            {"units": "m", "long_name": "particle diameter (bin centre)"},
+        ),
+        "size_bin_lower": (
+            "size_bin",
+            SIZE_BIN_EDGES[:-1],
+            {"units": "m", "long_name": "lower bin edge"},
+        ),
+        "size_bin_upper": (
+            "size_bin",
+            SIZE_BIN_EDGES[1:],
+            {"units": "m", "long_name": "upper bin edge"},
+        ),
     }

@@ -22,5 +22,7 @@ def entropy(scene) -> list[int]:
 
 def make_streams(scene) -> dict[str, np.random.Generator]:
     words = entropy(scene)
-    return {name: np.random.Generator(np.random.PCG64(np.random.SeedSequence(words, spawn_key=(key,))))
-            for name, key in STREAMS.items()}
+    return {
+        name: np.random.Generator(np.random.PCG64(np.random.SeedSequence(words, spawn_key=(key,))))
+        for name, key in STREAMS.items()
+    }

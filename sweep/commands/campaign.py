@@ -70,27 +70,43 @@ def _scene_count(campaign: Campaign) -> str:
 
 
 def _scene_record(entry) -> dict:
-    return {"id": entry.id, "replicate": entry.replicate, "label": entry.scene.label,
-            "coords": entry.coords, "labels": entry.labels, "effects": list(entry.scene.effects),
-            "scene": entry.scene.to_dict()}
+    return {
+        "id": entry.id,
+        "replicate": entry.replicate,
+        "label": entry.scene.label,
+        "coords": entry.coords,
+        "labels": entry.labels,
+        "effects": list(entry.scene.effects),
+        "scene": entry.scene.to_dict(),
+    }
 
 
 def _scene_rows(campaign: Campaign) -> list[list[str]]:
     header = ["id", "replicate", *(axis.name for axis in campaign.axes), "effects"]
-    rows = [[entry.id, str(entry.replicate), *(entry.labels[axis.name] for axis in campaign.axes),
-             "+".join(entry.scene.effects)]
-            for entry in campaign.scenes]
+    rows = [
+        [
+            entry.id,
+            str(entry.replicate),
+            *(entry.labels[axis.name] for axis in campaign.axes),
+            "+".join(entry.scene.effects),
+        ]
+        for entry in campaign.scenes
+    ]
     return [header, *rows]
 
 
 def _format_table(rows: list[list[str]]) -> str:
     widths = [max(len(row[column]) for row in rows) for column in range(len(rows[0]))]
-    return "\n".join("  ".join(cell.ljust(width) for cell, width in zip(row, widths, strict=True))
-                     .rstrip() for row in rows)
+    return "\n".join(
+        "  ".join(cell.ljust(width) for cell, width in zip(row, widths, strict=True)).rstrip()
+        for row in rows
+    )
 
 
 def _requirements(effect: Effect) -> str:
     """Effect.requires as text: a tuple entry means any one of its names."""
-    parts = [f"({' or '.join(entry)})" if isinstance(entry, tuple) else entry
-             for entry in effect.requires]
+    parts = [
+        f"({' or '.join(entry)})" if isinstance(entry, tuple) else entry
+        for entry in effect.requires
+    ]
     return " and ".join(parts) or "nothing"
