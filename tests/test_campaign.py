@@ -467,3 +467,5 @@ def test_effects_lists_every_effect_with_requirements_and_outputs():
         assert all(output in result.stdout for output in effect.outputs)
     lamellae = result.stdout.split("lamellae:")[1]
     assert "requires:  deformation and (welding or encapsulation)" in lamellae
+    reoxidation = result.stdout.split("reoxidation:")[1].split("dispersoids:")[0]
+    assert "applies:   when atmosphere = 'air'" in reoxidation

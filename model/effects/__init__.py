@@ -126,7 +126,7 @@ EFFECTS: dict[str, Effect] = {
             (Dispersoids,),
             tuple(Dispersoids.counters),
             _needs_dispersoid,
-            "a species with dispersoid = true",
+            "a species has dispersoid = true",
         ),
         Effect(
             "impact_angle",

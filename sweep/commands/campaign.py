@@ -58,6 +58,8 @@ def effects() -> None:
         typer.echo(f"{effect.name}: {effect.summary}")
         typer.echo(f"  equations: {effect.equations}")
         typer.echo(f"  requires:  {_requirements(effect)}")
+        if effect.condition:
+            typer.echo(f"  applies:   when {effect.condition}")
         typer.echo(f"  outputs:   {', '.join(effect.outputs) or 'none'}")
 
 
