@@ -150,35 +150,44 @@ def write_netcdf(ds: xr.Dataset, path: Path) -> None:
 def write_scene_netcdf(ds: xr.Dataset, path: Path) -> None:
     """Write one scene's dataset with the netCDF4 library directly, atomically.
 
-    Scene files are small and many; xarray's general encoding costs about 16 ms a file
-    against 9 ms here, which is most of the per-scene overhead of a campaign.  Scene
-    datasets hold only float and integer arrays and string coordinates, all in memory, so
-    the CF encoding they need is short: non-dimension coordinates are named in each
-    variable's `coordinates` attribute.  xarray reads the file back identical
-    (tests/test_store.py).
+    Scene files are small and many, and their writing is most of a campaign's per-scene
+    overhead: xarray's general encoding to netCDF-4 (HDF5) costs about 16 ms a file, this
+    about 6 ms.  The format is CDF-5 (netCDF's 64-bit data format, no HDF5).  Scene datasets
+    hold only float and integer arrays and string coordinates, all in memory, so the encoding
+    they need is short: strings as UTF-8 character arrays (xarray's `_Encoding`) and
+    non-dimension coordinates named in each variable's `coordinates` attribute.  xarray
+    reads the file back identical (tests/test_store.py).
     """
 
     def write(temporary: Path) -> None:
-        with _NETCDF_LOCK, netCDF4.Dataset(temporary, "w", format="NETCDF4") as nc:
+        with _NETCDF_LOCK, netCDF4.Dataset(temporary, "w", format="NETCDF3_64BIT_DATA") as nc:
+            nc.set_auto_maskandscale(False)
             for dim, size in ds.sizes.items():
                 nc.createDimension(dim, size)
             auxiliary = [name for name in ds.coords if name not in ds.dims]
             for name, var in {**ds.coords, **ds.data_vars}.items():
-                values = var.values
-                if values.dtype.kind in "UO":
-                    target = nc.createVariable(name, str, var.dims)
-                    target[:] = values.astype(object)
-                else:
-                    target = nc.createVariable(name, values.dtype, var.dims)
-                    target[:] = values
                 attrs = dict(var.attrs)
+                _write_values(nc, name, var, attrs)
                 linked = [c for c in auxiliary if c != name and set(ds[c].dims) <= set(var.dims)]
                 if name in ds.data_vars and linked:
                     attrs["coordinates"] = " ".join(linked)
-                target.setncatts(attrs)
+                nc[name].setncatts(attrs)
             nc.setncatts(dict(ds.attrs))
 
     write_atomically(path, write)
+
+
+def _write_values(nc, name: str, var: xr.DataArray, attrs: dict) -> None:
+    values = var.values
+    if values.dtype.kind in "UO":  # text: a character array with a length dimension
+        encoded = np.char.encode(values.astype(str), "utf-8")
+        width = max(encoded.dtype.itemsize, 1)
+        nc.createDimension(f"{name}_strlen", width)
+        target = nc.createVariable(name, "S1", var.dims + (f"{name}_strlen",))
+        target[:] = netCDF4.stringtochar(encoded.astype(f"S{width}"))
+        attrs["_Encoding"] = "utf-8"
+    else:
+        nc.createVariable(name, values.dtype, var.dims)[:] = values
 
 
 def load_netcdf(path: Path) -> xr.Dataset:
