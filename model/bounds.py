@@ -13,7 +13,3 @@ import numpy as np
 class Clamped(NamedTuple):
     value: np.ndarray
     clamped: np.ndarray  # bool, True where `value` was limited
-
-    @property
-    def any(self) -> bool:
-        return bool(np.any(self.clamped))

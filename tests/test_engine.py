@@ -337,3 +337,31 @@ def test_remove_fills_holes_from_the_end():
     pop.remove(np.array([1, 5, 2]))
     assert pop.n == 3
     assert sorted(pop.volume) == sorted(volume[[0, 3, 4]])
+
+
+# --- the readings under [scene.physics] ------------------------------------------------------
+
+ALTERNATIVE_READINGS = [
+    ("exposure", "since_formation"),
+    ("exposure", "cumulative"),
+    ("compliance", "printed"),
+    ("fracture_clock", "since_fracture"),
+    ("weld_region", "plastic_zone"),
+    ("strength", "annealed"),
+]
+
+
+@pytest.mark.parametrize("option, reading", ALTERNATIVE_READINGS)
+def test_every_alternative_reading_runs_and_changes_the_result(option, reading):
+    """docs/model.md section 4: each reading the paper leaves open stays selectable."""
+    base = scene(time="10 min", interval="5 min")
+    default = run_scene(base)
+    alternative = run_scene(scene(time="10 min", interval="5 min", physics={option: reading}))
+    assert alternative.attrs["scene_id"] != default.attrs["scene_id"]
+    assert np.all(np.isfinite(alternative.d50.values))
+    changed = [
+        name
+        for name in ("d50", "shape_factor_mean", "weld_rate", "fracture_rate")
+        if not np.array_equal(alternative[name].values, default[name].values)
+    ]
+    assert changed, f"physics.{option} = {reading!r} changed nothing"

@@ -3,7 +3,7 @@
 import numpy as np
 
 from model.appendix_a import PLASTIC_COMPLIANCE_RATIO, compression_duration, plastic_stage_frequency
-from model.contact import centre_approach, coating_strain
+from model.contact import centre_approach, coating_strain, strain_rate
 from model.effects.base import Counter, Process
 from model.effects.common import is_ductile, radius
 from model.geometry import shape_after_strain
@@ -80,10 +80,8 @@ class Deformation(Process):
             tan_theta,
             PLASTIC_COMPLIANCE_RATIO,
         )
-        engine.count(
-            "validity_dynamic_fracture_regime",
-            strain.value > self.rate_limit * compression_duration(frequency),
-        )
+        rate = strain_rate(strain.value, compression_duration(frequency))
+        engine.count("validity_dynamic_fracture_regime", rate > self.rate_limit)
         ductile = is_ductile(ctx)
         shape = shape_after_strain(pop["shape"][slots], strain.value)
         pop["shape"][slots] = np.where(ductile, shape.value, pop["shape"][slots])
