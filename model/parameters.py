@@ -44,6 +44,10 @@ def _positive(unit, doc):
     return Field(unit, doc, minimum=0.0)
 
 
+def _choice(doc, *choices):
+    return Field(None, doc, kind=str, choices=choices)
+
+
 def _fraction(doc, minimum=0.0, exclusive=True):
     return Field("1", doc, minimum=minimum, maximum=1.0, exclusive_minimum=exclusive)
 
@@ -63,11 +67,8 @@ MILL_FIELDS: dict[str, Field] = {
         minimum=0.0,
         exclusive_minimum=False,
     ),
-    "impact_angle_distribution": Field(
-        None,
-        "how impact angles are drawn by `impact_angle`",
-        kind=str,
-        choices=("isotropic", "fixed"),
+    "impact_angle_distribution": _choice(
+        "how impact angles are drawn by `impact_angle`", "isotropic", "fixed"
     ),
     "impact_angle": Field(
         "rad",
@@ -127,42 +128,32 @@ PHYSICS_FIELDS: dict[str, Field] = {
         "1", "cap on one impact's strain as alpha -> h0 (Eq. 4)", minimum=0.0, maximum=30.0
     ),
     "dynamic_strain_rate_limit": _positive("1/s", "strain rate above which an impact is dynamic"),
-    "strength": Field(
-        None,
-        "sigma_u in Eqs. 6 and 15: 'flow' (tracks H/3) or 'annealed'",
-        kind=str,
-        choices=("flow", "annealed"),
+    "strength": _choice(
+        "sigma_u in Eqs. 6 and 15: 'flow' (tracks H/3) or 'annealed'", "flow", "annealed"
     ),
-    "exposure": Field(
-        None,
+    "exposure": _choice(
         "bared metal the weld sees: this 'impact', 'since_formation' or 'cumulative'",
-        kind=str,
-        choices=("impact", "since_formation", "cumulative"),
+        "impact",
+        "since_formation",
+        "cumulative",
     ),
-    "compliance": Field(
-        None,
-        "delta of Eq. 7: 'appendix' (1-nu^2)/(pi E) or 'printed' (1-nu^2)/E",
-        kind=str,
-        choices=("appendix", "printed"),
+    "compliance": _choice(
+        "delta of Eq. 7: 'appendix' (1-nu^2)/(pi E) or 'printed' (1-nu^2)/E", "appendix", "printed"
     ),
-    "weld_region": Field(
-        None,
-        "r_p of Eqs. 5-8: 'plastic_zone' min(a, c) or 'particle' (c)",
-        kind=str,
-        choices=("plastic_zone", "particle"),
+    "weld_region": _choice(
+        "r_p of Eqs. 5-8: 'plastic_zone' min(a, c) or 'particle' (c)", "plastic_zone", "particle"
     ),
-    "fracture_clock": Field(
-        None,
+    "fracture_clock": _choice(
         "strain that opens forging cracks: 'since_formation' or 'since_fracture'",
-        kind=str,
-        choices=("since_formation", "since_fracture"),
+        "since_formation",
+        "since_fracture",
     ),
 }
 
 SCENE_FIELDS: dict[str, Field] = {
     "milling_time": _positive("s", "total milling time"),
     "output_interval": _positive("s", "interval between recorded states"),
-    "atmosphere": Field(None, "milling atmosphere", kind=str, choices=("argon", "air")),
+    "atmosphere": _choice("milling atmosphere", "argon", "air"),
 }
 
 PHYSICS_DEFAULTS = {
