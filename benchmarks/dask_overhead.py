@@ -8,8 +8,9 @@ overhead     a campaign of 200 tiny scenes (32 particles, 2 minutes of milling) 
              (dispatch, transfer, writing its netCDF file, index updates).  Target < 20 ms.
              The same campaign run synchronously (no pool) splits it into what storing a
              scene costs anyway and what the pool adds.
-efficiency   a campaign of 16 modest scenes on 1 worker, then on 2: T1 / (2 T2), with T
-             the execution wall time.  Target >= 85 %.
+efficiency   the default campaign (campaigns/cu-spex.toml, what `make campaign` runs) on 1
+             worker, then on 2: T1 / (2 T2), with T the execution wall time.
+             Target >= 85 %.  (About four minutes.)
 
 The pool's start-up and the final combination into campaign.nc happen once per campaign;
 they are reported separately and not charged to the scenes.
@@ -23,6 +24,7 @@ from pathlib import Path
 from sweep.campaign import load_campaign
 from sweep.execute import default_workers, run_campaign
 
+DEFAULT_CAMPAIGN = Path(__file__).resolve().parent.parent / "campaigns" / "cu-spex.toml"
 OVERHEAD_TARGET_MS = 20.0
 EFFICIENCY_TARGET = 0.85
 
@@ -96,12 +98,12 @@ def run() -> dict:
     with tempfile.TemporaryDirectory(prefix="masweep-bench-") as folder:
         folder = Path(folder)
         tiny = write_campaign(folder, "tiny", 20, 10, "2 min", "1 min", 32)
-        modest = write_campaign(folder, "modest", 8, 2, "2 h", "10 min", 128)
+        default = load_campaign(DEFAULT_CAMPAIGN)
         workers = default_workers()
         alone = measure(tiny, folder / "out", 1, scheduler="synchronous")
         pool = measure(tiny, folder / "out", workers)
-        one = measure(modest, folder / "out", 1)
-        two = measure(modest, folder / "out", 2)
+        one = measure(default, folder / "one", 1)
+        two = measure(default, folder / "two", 2)
     overhead = beyond_engine(pool)
     efficiency = one["execute_s"] / (2 * two["execute_s"])
     result = {
@@ -114,7 +116,7 @@ def run() -> dict:
         "efficiency_2_workers": efficiency,
         "efficiency_target": EFFICIENCY_TARGET,
         "efficiency_ok": efficiency >= EFFICIENCY_TARGET,
-        "engine_s_per_modest_scene": one["engine_s"] / one["scenes"],
+        "engine_s_per_default_scene": one["engine_s"] / one["scenes"],
         "load_per_core": load_before,  # others' processes: the benchmark's own come later
         "runs": {
             "overhead": pool,
@@ -147,8 +149,9 @@ def print_report(result: dict) -> None:
     )
     print(
         f"  efficiency {100 * result['efficiency_2_workers']:6.1f} % on 2 workers against 1 "
-        f"({one['execute_s']:.2f} s vs {two['execute_s']:.2f} s, {two['scenes']} scenes of "
-        f"{result['engine_s_per_modest_scene']:.2f} s); target >= {100 * EFFICIENCY_TARGET:g} %: "
+        f"on the default campaign ({one['execute_s']:.1f} s vs {two['execute_s']:.1f} s, "
+        f"{two['scenes']} scenes of {result['engine_s_per_default_scene']:.2f} s on average); "
+        f"target >= {100 * EFFICIENCY_TARGET:g} %: "
         f"{'ok' if result['efficiency_ok'] else 'MISSED'}"
     )
     print(
