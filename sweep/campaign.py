@@ -410,19 +410,7 @@ def _build_point(spec: Mapping, point: _Point, points, settings: _Settings, name
 
 
 def _build(spec: Mapping, **random) -> Scene:
-    _check_preset_names(spec)
     return build_scene(spec, **random)
-
-
-def _check_preset_names(spec: Mapping) -> None:
-    """Stopgap: build_scene looks preset names up unchecked, so a list would raise TypeError."""
-    mill = spec.get("mill")
-    if isinstance(mill, Mapping) and "preset" in mill:
-        _text(mill["preset"], "scene.mill.preset")
-    powder = spec.get("powder")
-    for position, entry in enumerate(powder if isinstance(powder, list) else ()):
-        if isinstance(entry, Mapping) and "material" in entry:
-            _text(entry["material"], f"scene.powder[{position}].material")
 
 
 def _with_values(spec: Mapping, point: _Point) -> dict:

@@ -346,7 +346,7 @@ def test_sweep_shape_is_checked(tmp_path, sweep, expected):
 
 def test_preset_names_must_be_text(tmp_path):
     assert error(tmp_path, '[sweep]\n"mill.preset" = [["spex-8000"]]\n') == (
-        "sweep.mill.preset[0]: must be text, not ['spex-8000']"
+        "sweep.mill.preset[0]: must be the name of a mill preset, not ['spex-8000']"
     )
     path = tmp_path / "material.toml"
     path.write_text(
@@ -354,7 +354,8 @@ def test_preset_names_must_be_text(tmp_path):
         '[[scene.powder]]\nmaterial = ["Cu"]\n'
     )
     with pytest.raises(
-        CampaignError, match=r"scene.powder\[0\].material: must be text, not \['Cu'\]"
+        CampaignError,
+        match=r"scene.powder\[0\].material: must be the name of a material preset, not \['Cu'\]",
     ):
         load_campaign(path)
 
