@@ -3,7 +3,9 @@
 The reference kernel is a single numpy pass doing the same number of transcendental
 operations per particle-impact as the engine, over arrays of the same size as the
 engine's per-step arrays.  The count is measured, not estimated: every transcendental
-numpy call the engine makes is counted by the elements it processes.
+numpy call the numpy engine makes is counted by the elements it processes.  The
+throughput reported is the default (compiled) kernel's; the numpy kernel's is shown
+beside it.
 """
 
 import contextlib
@@ -66,39 +68,28 @@ def counting_transcendentals():
             setattr(np, name, function)
 
 
-class _Steps:
-    """Records the number of particles caught per step."""
+def measure_engine(particles: int, kernel: str, repeats: int = 3) -> dict:
+    """Best-of-`repeats` throughput of one kernel, and the numpy path's transcendental count.
 
-    def __init__(self, engine):
-        self.sizes = []
-        step = engine._step
-
-        def recorded(t, dt, p, coating):
-            before = engine.tally["impacts"]
-            step(t, dt, p, coating)
-            self.sizes.append((engine.tally["impacts"] - before) / engine.pop.weight)
-
-        engine._step = recorded
-
-
-def measure_engine(particles: int, repeats: int = 3) -> dict:
-    scene = full_effect_cu_scene(particles)
+    The count comes from the numpy kernel (the compiled one calls C, which numpy cannot
+    see); both kernels take the same steps over the same particles (tests/test_compiled.py).
+    """
     with counting_transcendentals() as counts:
-        engine = Engine(scene)
-        steps = _Steps(engine)
-        engine.run()
-    impacts = float(np.sum(steps.sizes))
+        reference = Engine(full_effect_cu_scene(particles).with_numerics(kernel="numpy"))
+        reference.run()
+    scene = full_effect_cu_scene(particles).with_numerics(kernel=kernel)
     times = []
     for _ in range(repeats):
         engine = Engine(scene)
         start = time.perf_counter()
         engine.run()
         times.append(time.perf_counter() - start)
+    impacts = float(engine.particle_impacts)
     return {
         "particle_impacts": impacts,
         "seconds": min(times),
-        "transcendental_per_impact": counts["elements"] / impacts,
-        "mean_step_size": impacts / len(steps.sizes),
+        "transcendental_per_impact": counts["elements"] / reference.particle_impacts,
+        "mean_step_size": impacts / engine.steps,
     }
 
 
@@ -118,23 +109,27 @@ def measure_kernel(size: int, operations: int, repeats: int = 200) -> float:
 
 
 def run(particles: int = 4096) -> dict:
-    engine = measure_engine(particles)
+    engine = measure_engine(particles, "compiled")
+    numpy_engine = measure_engine(particles, "numpy", repeats=1)
     operations = int(round(engine["transcendental_per_impact"]))
     per_element = measure_kernel(int(engine["mean_step_size"]), operations)
     throughput = engine["particle_impacts"] / engine["seconds"]
+    numpy_throughput = numpy_engine["particle_impacts"] / numpy_engine["seconds"]
     kernel = 1.0 / per_element
     result = {
         "particles": particles,
         "particle_impacts_per_second": throughput,
+        "numpy_particle_impacts_per_second": numpy_throughput,
         "kernel_particle_impacts_per_second": kernel,
         "transcendental_per_impact": engine["transcendental_per_impact"],
         "ratio_to_kernel": kernel / throughput,
     }
     print(f"engine: full-effect Cu scene, {particles} particles, one core")
     print(
-        f"  {throughput:.3g} particle-impacts/s "
+        f"  compiled kernel (the default): {throughput:.3g} particle-impacts/s "
         f"({engine['transcendental_per_impact']:.1f} transcendental operations per particle-impact)"
     )
+    print(f"  numpy kernel (the reference): {numpy_throughput:.3g} particle-impacts/s")
     print(
         f"  reference kernel ({operations} transcendental passes over {int(engine['mean_step_size'])} "
         f"elements): {kernel:.3g} /s; ratio {result['ratio_to_kernel']:.1f}"

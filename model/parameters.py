@@ -116,6 +116,12 @@ NUMERICS_FIELDS: dict[str, Field] = {
         exclusive_minimum=False,
     ),
     "catch_probability": _fraction("largest share of particles impacted in one time step"),
+    "kernel": _choice(
+        "time-step implementation: 'auto' (compiled where supported), 'compiled' or 'numpy'",
+        "auto",
+        "compiled",
+        "numpy",
+    ),
 }
 
 PHYSICS_FIELDS: dict[str, Field] = {
@@ -169,4 +175,4 @@ PHYSICS_DEFAULTS = {
     "weld_region": "particle",
 }
 
-NUMERICS_DEFAULTS = {"particles": 4096, "catch_probability": 0.25}  # README, "Accuracy and cost"
+NUMERICS_DEFAULTS = {"particles": 4096, "catch_probability": 0.25, "kernel": "auto"}  # README, "Accuracy and cost"

@@ -719,7 +719,8 @@ def _coords(plan: Plan, rows) -> dict:
                 "1",
                 f"numerics.{name} of the runs",
             )
-            for name in plan.reference
+            for name, value in plan.reference.items()
+            if not isinstance(value, str)  # numerics.kernel is held, not studied
         },
         "quantity": ("quantity", list(QUANTITIES), {"long_name": "trajectory compared"}),
         "seed": _var(
@@ -760,7 +761,10 @@ def _attrs(plan: Plan, recommended: Row) -> dict:
         "reference_seeds": plan.reference_seeds,
         "crn_seeds": plan.crn_seeds,
         "knobs": " ".join(knob.name for knob, _ in plan.knobs),
-        "scene_numerics": ", ".join(f"{k}={v:g}" for k, v in plan.scene.numerics.items()),
+        "scene_numerics": ", ".join(
+            f"{k}={v:g}" if isinstance(v, int | float) else f"{k}={v}"
+            for k, v in plan.scene.numerics.items()
+        ),
         "knobs_not_swept": " ".join(plan.skipped) or "none",
         "radial_discretisation": RADIAL_NOTE,
         "tolerance": TOLERANCE,

@@ -199,7 +199,7 @@ def test_only_knobs_that_apply_are_swept(tmp_path):
 def test_reference_is_the_finest_value_of_every_knob(tmp_path):
     campaign = load_campaign(write_campaign(tmp_path))
     plan = accuracy.plan_study(campaign, accuracy.base_scene(campaign))
-    assert plan.reference == {"particles": 16384, "catch_probability": 0.125}
+    assert plan.reference == {"particles": 16384, "catch_probability": 0.125, "kernel": "auto"}
     assert plan.seeds == accuracy.DEFAULT_SEEDS and plan.reference_seeds == 2 * plan.seeds
 
 

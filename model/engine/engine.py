@@ -25,6 +25,7 @@ from model.contact import centre_approach
 from model.effects import EFFECTS, process_classes
 from model.effects.base import Var
 from model.engine import statistics
+from model.engine.compiled import CompiledStepper, choose_kernel
 from model.engine.population import Population, mix
 from model.engine.streams import make_streams
 from model.geometry import fractured_shape, welded_shape
@@ -89,6 +90,10 @@ class Engine:
             self.counters.update({name: 0 for name in process.counter_vars(self)})
         self.impacts_per_particle = 0.0
         self.record_interval = 0.0
+        self.steps = 0  # time steps taken
+        self.particle_impacts = 0  # simulation particle-impacts (caught particles, summed)
+        self.kernel = choose_kernel(scene)
+        self.stepper = CompiledStepper(self) if self.kernel == "compiled" else None
 
     # --- set-up ------------------------------------------------------------------------
 
@@ -142,24 +147,27 @@ class Engine:
         times = output_times(scene.milling_time, scene.output_interval)
         out = self._allocate_outputs(len(times))
         self._record(out, 0)
-        p_max = scene.numerics.catch_probability
-        t, k = 0.0, 1
-        while k < len(times):
+        advance = self.stepper.advance if self.stepper is not None else self._advance
+        for k in range(1, len(times)):
+            advance(times[k - 1], times[k])
+            self.record_interval = times[k] - times[k - 1]
+            self._record(out, k)
+        return self._dataset(times, out)
+
+    def _advance(self, t, t_end):
+        """Time steps from t to the output time t_end, each with p <= catch_probability."""
+        p_max = self.scene.numerics.catch_probability
+        while True:
             coating = self.coating_hardness()
             rate = self.catch_rate(coating)
-            remaining = times[k] - t
-            if rate * remaining <= p_max * (1.0 + 1e-12):
-                dt, p, arrive = remaining, rate * remaining, True
-            else:
-                dt, p, arrive = p_max / rate, p_max, False
+            remaining = t_end - t
+            arrive = rate * remaining <= p_max * (1.0 + 1e-12)
+            dt, p = (remaining, rate * remaining) if arrive else (p_max / rate, p_max)
             self._step(t, dt, p, coating)
             self.impacts_per_particle += p
-            t = times[k] if arrive else t + dt
             if arrive:
-                self.record_interval = times[k] - times[k - 1]
-                self._record(out, k)
-                k += 1
-        return self._dataset(times, out)
+                return
+            t += dt
 
     def _step(self, t, dt, p, coating_hardness):
         n = self.pop.n
@@ -177,6 +185,8 @@ class Engine:
             pairs = 0
         ctx = StepContext(self, t, dt, p, slots, pairs, key, draw[key] / p, coating_hardness)
         self.tally["impacts"] += self.pop.weight * len(slots)
+        self.steps += 1
+        self.particle_impacts += len(slots)
         for process in self.processes:
             process.impact(ctx)
         if self._freed:
@@ -284,6 +294,7 @@ class Engine:
             "effects": " ".join(self.scene.effects),
             "scene": json.dumps(self.scene.to_dict(), sort_keys=True),
             "scene_id": self.scene.digest(),
+            "kernel": self.kernel,
             "Conventions": "CF-1.10",
         }
         return xr.Dataset(data, coords=coords, attrs=attrs)
