@@ -4,8 +4,13 @@ import numpy as np
 
 
 def weighted_quantiles(values, weights, quantiles) -> np.ndarray:
-    """Quantiles of `values` weighted by `weights` (midpoint rule on the sorted values)."""
-    order = np.argsort(values, kind="stable")
+    """Quantiles of `values` weighted by `weights` (midpoint rule on the sorted values).
+
+    numpy's default (SIMD quick) sort, five times faster here than a stable one; equal
+    values may then come in another order, which moves a quantile only where it falls
+    between the last of a run of equal values and the next value.
+    """
+    order = np.argsort(values)
     v, w = values[order], weights[order]
     cumulative = np.cumsum(w)
     total = cumulative[-1]

@@ -47,6 +47,8 @@ static inline double pcg64_output_double(__uint128_t state) /* XSL-RR, then next
     return (double)(value >> 11) * (1.0 / 9007199254740992.0);
 }
 
+#define PCG64_MULTIPLIER (((__uint128_t)2549297995355413924ULL << 64) + 4865540595714422341ULL)
+
 /* `count` doubles as numpy's Generator.random draws them from a PCG64 (pcg64_next_double);
  * any other bit generator goes through its function pointers.  The LCG is stepped in four
  * interleaved lanes (x_(k+4) = A^4 x_k + C_4), the same sequence with four independent
@@ -58,8 +60,7 @@ static void uniform_fill(bitgen_t *g, int64_t is_pcg64, int64_t count, double *o
         return;
     }
     pcg64_random_t *rng = ((pcg64_state *)g->state)->pcg_state;
-    const __uint128_t a = ((__uint128_t)2549297995355413924ULL << 64) + 4865540595714422341ULL;
-    const __uint128_t c = rng->inc;
+    const __uint128_t a = PCG64_MULTIPLIER, c = rng->inc;
     __uint128_t state = rng->state;
     int64_t i = 0;
     if (count >= 8) {
@@ -79,6 +80,27 @@ static void uniform_fill(bitgen_t *g, int64_t is_pcg64, int64_t count, double *o
         out[i] = pcg64_output_double(state);
     }
     rng->state = state;
+}
+
+/* Pass over `count` draws unseen: PCG64 jumps ahead (Brown's method, as pcg64_advance
+ * does), in O(log count); any other bit generator draws and discards. */
+static void uniform_skip(bitgen_t *g, int64_t is_pcg64, int64_t count)
+{
+    if (!is_pcg64) {
+        for (int64_t i = 0; i < count; i++) g->next_double(g->state);
+        return;
+    }
+    pcg64_random_t *rng = ((pcg64_state *)g->state)->pcg_state;
+    __uint128_t multiply = 1, add = 0, a = PCG64_MULTIPLIER, c = rng->inc;
+    for (uint64_t delta = (uint64_t)count; delta; delta >>= 1) {
+        if (delta & 1) {
+            multiply *= a;
+            add = add * a + c;
+        }
+        c = (a + 1) * c;
+        a *= a;
+    }
+    rng->state = multiply * rng->state + add;
 }
 
 enum { LAW_LUDWIK = 0, LAW_VOCE = 1, LAW_CONSTANT = 2 };
@@ -127,7 +149,7 @@ typedef struct {
 /* Scratch arrays, one per role, each `capacity` long. */
 typedef struct {
     double *draw, *position, *H, *V, *f, *rad, *strain, *x, *S, *fs, *ss, *tmp, *log_q, *threshold;
-    int64_t *slots, *index;
+    int64_t *slots, *index, *removed;
     unsigned char *fractured, *dead, *decision;
     Arrays arrays;
 } Work;
@@ -220,20 +242,13 @@ static inline void copy_particle(const Arrays *arrays, int64_t to, int64_t from)
     for (int i = 0; i < arrays->count; i++) arrays->of[i][to] = arrays->of[i][from];
 }
 
-static int ascending(const void *x, const void *y)
-{
-    int64_t i = *(const int64_t *)x, j = *(const int64_t *)y;
-    return (i > j) - (i < j);
-}
-
-/* Population.remove: drop the `gone` distinct particles listed in `list` (each flagged in
- * `dead`), filling the holes below the new count with the live particles above it, both
- * in ascending order.  Leaves `dead` cleared; reorders `list`. */
-static void remove_dead(Pop *pop, const Arrays *arrays, unsigned char *dead, int64_t *list,
-                        int64_t gone)
+/* Population.remove: drop the `gone` distinct particles listed in ascending order in
+ * `list` (each flagged in `dead`), filling the holes below the new count with the live
+ * particles above it, both in ascending order.  Leaves `dead` cleared. */
+static void remove_dead(Pop *pop, const Arrays *arrays, unsigned char *dead,
+                        const int64_t *list, int64_t gone)
 {
     int64_t keep = pop->n - gone, tail = keep;
-    qsort(list, (size_t)gone, sizeof(int64_t), ascending);
     for (int64_t h = 0; h < gone && list[h] < keep; h++) {
         while (dead[tail]) tail++;
         copy_particle(arrays, list[h], tail++);
@@ -253,36 +268,69 @@ static void absorb(const Arrays *arrays, int64_t into, int64_t other, int mean)
         arrays->of[i][into] = mix(arrays->of[i][into], arrays->of[i][other], share);
 }
 
-static const double *sort_volume;
-static int by_volume(const void *x, const void *y) /* np.lexsort((volume,)): stable */
+/* Stable argsort of non-negative volumes, as np.lexsort((volume,)) for one species: an
+ * LSD radix sort on their bit patterns, which order as the values do. */
+static int argsort_volume(const double *volume, int64_t n, int64_t *order)
 {
-    int64_t i = *(const int64_t *)x, j = *(const int64_t *)y;
-    double a = sort_volume[i], b = sort_volume[j];
-    if (a < b) return -1;
-    if (a > b) return 1;
-    return (i > j) - (i < j);
+    enum { BITS = 11, BUCKETS = 1 << BITS };
+    uint64_t *key = malloc((size_t)n * sizeof(uint64_t)), *spare_key = malloc((size_t)n * 8);
+    int64_t *spare = malloc((size_t)n * sizeof(int64_t));
+    if (!key || !spare_key || !spare) {
+        free(key), free(spare_key), free(spare);
+        return ERR_MEMORY;
+    }
+    uint64_t *keys = key, *next_keys = spare_key;
+    int64_t *index = order, *next_index = spare;
+    for (int64_t i = 0; i < n; i++) {
+        memcpy(&keys[i], &volume[i], sizeof(double));
+        index[i] = i;
+    }
+    for (int shift = 0; shift < 64; shift += BITS) {
+        int64_t start[BUCKETS + 1] = {0};
+        for (int64_t i = 0; i < n; i++) start[((keys[i] >> shift) & (BUCKETS - 1)) + 1]++;
+        int64_t occupied = 0;
+        for (int d = 1; d <= BUCKETS; d++) occupied += start[d] > 0;
+        if (occupied <= 1) continue; /* every key has this digit: the pass would not move them */
+        for (int d = 1; d <= BUCKETS; d++) start[d] += start[d - 1];
+        for (int64_t i = 0; i < n; i++) {
+            int64_t at = start[(keys[i] >> shift) & (BUCKETS - 1)]++;
+            next_keys[at] = keys[i];
+            next_index[at] = index[i];
+        }
+        uint64_t *k = keys;
+        keys = next_keys, next_keys = k;
+        int64_t *x = index;
+        index = next_index, next_index = x;
+    }
+    if (index != order) memcpy(order, index, (size_t)n * sizeof(int64_t));
+    free(key), free(spare_key), free(spare);
+    return OK;
 }
 
 /* Population._merge_neighbours with Engine._size_order for one species. */
-static void merge_neighbours(Pop *pop, Work *w)
+static int merge_neighbours(Pop *pop, Work *w)
 {
-    int64_t n = pop->n, *order = w->index;
-    for (int64_t i = 0; i < n; i++) order[i] = i;
-    sort_volume = pop->volume;
-    qsort(order, (size_t)n, sizeof(int64_t), by_volume);
-    int64_t m = n, gone = 0, *list = w->slots;
+    int64_t n = pop->n, *order = w->index, *list = w->slots;
+    if (argsort_volume(pop->volume, n, order) != OK) return ERR_MEMORY;
+    int64_t m = n;
     if (n % 2) {
         m = n - 1;
         absorb(&w->arrays, order[m - 1], order[m], 0);
         pop->merged_away += pop->weight;
-        w->dead[list[gone++] = order[m]] = 1;
+        w->dead[order[m]] = 1;
     }
     for (int64_t i = 0; i < m; i += 2) {
         absorb(&w->arrays, order[i], order[i + 1], 1);
-        w->dead[list[gone++] = order[i + 1]] = 1;
+        w->dead[order[i + 1]] = 1;
+    }
+    int64_t gone = 0;
+    for (int64_t i = 0; i < n; i++) {
+        list[gone] = i;
+        gone += w->dead[i];
     }
     remove_dead(pop, &w->arrays, w->dead, list, gone);
     pop->weight *= 2.0;
+    return OK;
 }
 
 /* Population.rescale */
@@ -294,7 +342,8 @@ static int rescale(Pop *pop, Work *w, int64_t target)
         pop->n *= 2;
         pop->weight *= 0.5;
     }
-    while (pop->n > 2 * target) merge_neighbours(pop, w);
+    while (pop->n > 2 * target)
+        if (merge_neighbours(pop, w) != OK) return ERR_MEMORY;
     return OK;
 }
 
@@ -378,15 +427,17 @@ HOT exposure(const Params *P, int64_t caught, const double *restrict rad,
     }
 }
 
-/* Fracture.impact: Eq. 16 in strain form with the log-space a_c of Eq. 15.  Two loops:
- * the transcendental one vectorises only without comparisons feeding byte stores.
- * Branches on loop constants are written as products with 0 or 1 (exact), because gcc's
- * loop unswitching stops it vectorising here otherwise. */
+/* Fracture.impact: Eq. 16 in strain form with the log-space a_c of Eq. 15.
+ * The threshold eps_c - (1/2) ln(1 - q) is at least eps_c, so its two transcendentals are
+ * evaluated only for the candidates whose strain reaches eps_c.  Branches on loop
+ * constants are written as products with 0 or 1 (exact): gcc's loop unswitching stops it
+ * vectorising here otherwise, as do comparisons feeding byte stores in a loop of calls. */
 HOT fracture_criterion(const Params *P, int64_t caught, const double *restrict strain,
                        const double *restrict H, const double *restrict rad,
                        const double *restrict f, double *restrict since_formation,
                        double *restrict log_q, double *restrict threshold,
-                       unsigned char *restrict decision, int64_t *restrict counters)
+                       int64_t *restrict candidate, unsigned char *restrict decision,
+                       int64_t *restrict counters)
 {
     const int64_t ductile = P->ductile >= 0.5;
     const double keeps = ductile ? 1.0 : 0.0, flows = (P->strength_flow && ductile) ? 1.0 : 0.0;
@@ -396,17 +447,22 @@ HOT fracture_criterion(const Params *P, int64_t caught, const double *restrict s
         since_formation[k] = keeps * (since_formation[k] + strain[k]); /* 0 if brittle */
         double sigma = fmax(sigma0, flows * H[k] / 3.0);               /* strength */
         double log_ac = prefactor + power * log(2.0 / (1.7320508075688772 * sigma));
-        double lq = 2.0 * (log_ac - log(2.0 * rad[k])) + (2.0 / 3.0) * log(f[k]);
-        double one_minus_q = -expm1(lq >= 0.0 ? -1.0 : lq);
-        log_q[k] = lq;
-        threshold[k] = critical - 0.5 * log(one_minus_q);
+        log_q[k] = 2.0 * (log_ac - log(2.0 * rad[k])) + (2.0 / 3.0) * log(f[k]);
     }
-    int64_t below_limit = 0;
+    const double *restrict effective = ductile ? since_formation : strain;
+    int64_t below_limit = 0, candidates = 0;
     for (int64_t k = 0; k < caught; k++) {
-        double effective = ductile ? since_formation[k] : strain[k];
-        decision[k] = log_q[k] < 0.0 && effective >= threshold[k];
         below_limit += log_q[k] >= 0.0;
+        decision[k] = 0;
+        candidate[candidates] = k;
+        candidates += (log_q[k] < 0.0) & (effective[k] >= critical);
     }
+    for (int64_t c = 0; c < candidates; c++) {
+        double one_minus_q = -expm1(log_q[candidate[c]]);
+        threshold[c] = critical - 0.5 * log(one_minus_q);
+    }
+    for (int64_t c = 0; c < candidates; c++)
+        decision[candidate[c]] = effective[candidate[c]] >= threshold[c];
     counters[C_COMMINUTION] += below_limit;
 }
 
@@ -500,23 +556,32 @@ static int step(const Params *P, Pop *pop, Work *w, bitgen_t *impacts, bitgen_t 
     const int64_t n = pop->n;
     double *draw = w->draw, *position = w->position;
     int64_t *slots = w->slots;
-    uniform_fill(impacts, P->pcg64, n, draw);
 
     /* Caught particles, ordered [first members of caught pairs, their partners, singles];
      * pairs by the involution i <-> (m - i) mod n share their draw (radial position).
      * Compaction is branch-free: a caught particle is written and the count advanced by
      * the comparison's 0 or 1 (the draws are random, so branches would mispredict). */
-    int64_t caught = 0, pairs = 0;
+    int64_t caught = 0, pairs = 0, wrapped = 0;
     if (P->pairing) {
         int64_t m = (int64_t)integers(pairing, (uint64_t)n);
         /* i < partner(i) holds for i < m/2 (partner m - i) and m < i < (m + n)/2
-         * (partner m - i + n): the first members, in ascending order. */
-        for (int64_t i = 0; i < (m + 1) / 2; i++) {
+         * (partner m - i + n): the first members, in ascending order.  A single,
+         * i = partner(i), has 2i = m (mod n): i = m/2 or (m + n)/2, just past each range.
+         * Only those draws are needed; the stream jumps over the partners' (which follow
+         * their first member's) and ends where numpy's random(n) would. */
+        const int64_t end_a = (m + 1) / 2, end_b = (m + n + 1) / 2;
+        const int64_t need_a = end_a + 1 < m + 1 ? end_a + 1 : m + 1;
+        const int64_t need_b = end_b + 1 < n ? end_b + 1 : n;
+        uniform_fill(impacts, P->pcg64, need_a, draw);
+        uniform_skip(impacts, P->pcg64, m + 1 - need_a);
+        uniform_fill(impacts, P->pcg64, need_b - (m + 1), draw + m + 1);
+        uniform_skip(impacts, P->pcg64, n - need_b);
+        for (int64_t i = 0; i < end_a; i++) {
             slots[pairs] = i;
             pairs += draw[i] < p;
         }
-        const int64_t wrapped = pairs;
-        for (int64_t i = m + 1; i < (m + n + 1) / 2; i++) {
+        wrapped = pairs;
+        for (int64_t i = m + 1; i < end_b; i++) {
             slots[pairs] = i;
             pairs += draw[i] < p;
         }
@@ -525,7 +590,6 @@ static int step(const Params *P, Pop *pop, Work *w, bitgen_t *impacts, bitgen_t 
             position[j] = position[pairs + j] = draw[slots[j]] / p;
         }
         caught = 2 * pairs;
-        /* Singles, i = partner(i): 2i = m (mod n), so i = m/2 or (m + n)/2, ascending. */
         int64_t candidates[2] = {m % 2 == 0 ? m / 2 : -1, (m + n) % 2 == 0 ? (m + n) / 2 : -1};
         for (int c = 0; c < 2; c++) {
             int64_t i = candidates[c];
@@ -535,6 +599,7 @@ static int step(const Params *P, Pop *pop, Work *w, bitgen_t *impacts, bitgen_t 
             }
         }
     } else {
+        uniform_fill(impacts, P->pcg64, n, draw);
         for (int64_t i = 0; i < n; i++) {
             slots[caught] = i;
             position[caught] = draw[i] / p;
@@ -577,8 +642,8 @@ static int step(const Params *P, Pop *pop, Work *w, bitgen_t *impacts, bitgen_t 
     memset(w->fractured, 0, (size_t)caught);
     if (P->fracture) {
         for (int64_t k = 0; k < caught; k++) w->fs[k] = pop->formation_strain[slots[k]];
-        fracture_criterion(P, caught, w->strain, w->H, w->rad, w->f, w->fs, w->log_q, w->threshold,
-                           w->decision, T->counters);
+        fracture_criterion(P, caught, w->strain, w->H, w->rad, w->f, w->fs, w->log_q,
+                           w->threshold, w->index, w->decision, T->counters);
         for (int64_t k = 0; k < caught; k++) pop->formation_strain[slots[k]] = w->fs[k];
         int64_t fractures = 0, *which = w->index;
         for (int64_t k = 0; k < caught; k++) {
@@ -654,11 +719,18 @@ static int step(const Params *P, Pop *pop, Work *w, bitgen_t *impacts, bitgen_t 
                                                    share[q] * pop->formation_strain[b];
             if (P->lamellae) pop->layers[a] += pop->layers[b]; /* Lamellae.merge */
             w->dead[b] = 1;
-            w->index[q] = b; /* the list of particles to remove */
+        }
+        /* The removed partners in ascending order: those of the first members below m/2
+         * are m - i (descending, all <= m), those above m are m - i + n (descending, > m). */
+        int64_t low = 0;
+        while (low < welds && which[low] < wrapped) low++;
+        for (int64_t q = 0; q < welds; q++) {
+            int64_t from = q < low ? low - 1 - q : welds - 1 - (q - low);
+            w->removed[q] = slots[which[from] + pairs];
         }
         T->welds += pop->weight * (double)welds;
     }
-    if (welds) remove_dead(pop, &w->arrays, w->dead, w->index, welds);
+    if (welds) remove_dead(pop, &w->arrays, w->dead, w->removed, welds);
     return P->pairing ? rescale(pop, w, P->target) : OK;
 }
 
@@ -680,6 +752,7 @@ static void *scratch(Work *w, int64_t capacity)
         if (!(*doubles[i] = malloc((size_t)capacity * sizeof(double)))) return NULL;
     if (!(w->slots = malloc((size_t)capacity * sizeof(int64_t)))) return NULL;
     if (!(w->index = malloc((size_t)capacity * sizeof(int64_t)))) return NULL;
+    if (!(w->removed = malloc((size_t)capacity * sizeof(int64_t)))) return NULL;
     if (!(w->fractured = calloc((size_t)capacity, 1))) return NULL;
     if (!(w->dead = calloc((size_t)capacity, 1))) return NULL;
     if (!(w->decision = calloc((size_t)capacity, 1))) return NULL;
@@ -689,7 +762,7 @@ static void *scratch(Work *w, int64_t capacity)
 static void release(Work *w)
 {
     void *all[] = {w->draw, w->position, w->H, w->V, w->f, w->rad, w->strain, w->x, w->S,
-                   w->fs, w->ss, w->tmp, w->log_q, w->threshold, w->slots, w->index, w->fractured, w->dead, w->decision};
+                   w->fs, w->ss, w->tmp, w->log_q, w->threshold, w->slots, w->index, w->removed, w->fractured, w->dead, w->decision};
     for (size_t i = 0; i < sizeof all / sizeof *all; i++) free(all[i]);
 }
 
