@@ -382,4 +382,13 @@ def build_scene(
             f"{path}.numerics.particles",
             f"must be at least the number of species ({len(scene.powder)})",
         )
-    return _replace(scene, effects=check_effects(scene, f"{path}.effects"))
+    scene = _replace(scene, effects=check_effects(scene, f"{path}.effects"))
+    if scene.numerics.kernel == "compiled":
+        from model.engine.compiled import unsupported
+
+        if reason := unsupported(scene):
+            raise ParameterError(
+                f"{path}.numerics.kernel",
+                f"'compiled' cannot run this scene: {reason} (use 'auto' or 'numpy')",
+            )
+    return scene

@@ -248,14 +248,14 @@ def choose_kernel(scene) -> str:
     if wanted == "numpy":
         return "numpy"
     reason = unsupported(scene)
-    if reason is None and library() is None:
-        reason = f"the C kernel is unavailable: {failure()}"
     if reason is None:
-        return "compiled"
-    if wanted == "compiled":
-        raise ValueError(f"numerics.kernel = 'compiled' cannot run this scene: {reason}")
-    if library() is None and unsupported(scene) is None:
-        warnings.warn(f"masweep: using the numpy kernel ({reason})", RuntimeWarning, stacklevel=2)
+        if library() is not None:
+            return "compiled"
+        reason = f"the C kernel is unavailable: {failure()}"
+        if wanted == "auto":
+            warnings.warn(f"masweep: using the numpy kernel ({reason})", RuntimeWarning, stacklevel=2)
+    if wanted == "compiled":  # build_scene refuses unsupported scenes; a Scene built by hand may not
+        raise RuntimeError(f"numerics.kernel = 'compiled' cannot run this scene: {reason}")
     return "numpy"
 
 
