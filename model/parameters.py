@@ -175,4 +175,5 @@ PHYSICS_DEFAULTS = {
     "weld_region": "particle",
 }
 
-NUMERICS_DEFAULTS = {"particles": 4096, "catch_probability": 0.25, "kernel": "auto"}  # README, "Accuracy and cost"
+# README, "Accuracy and cost"
+NUMERICS_DEFAULTS = {"particles": 4096, "catch_probability": 0.25, "kernel": "auto"}

@@ -19,6 +19,7 @@ fresh checkout builds it once (about a second) and every process reuses it.
 import ctypes
 import hashlib
 import os
+import platform
 import shutil
 import subprocess
 import sys
@@ -33,7 +34,9 @@ from model.fracture import critical_j_integral
 SOURCE = Path(__file__).with_name("kernel.c")
 #: -ffast-math only at compile time: linking with it would set flush-to-zero for the
 #: whole process (crtfastmath), changing numpy's results elsewhere.
-COMPILE_FLAGS = ("-O3", "-ffast-math", "-march=native", "-mprefer-vector-width=512", "-fPIC", "-std=c11")
+COMPILE_FLAGS = ("-O3", "-ffast-math", "-march=native", "-fPIC", "-std=c11") + (
+    ("-mprefer-vector-width=512",) if platform.machine() in ("x86_64", "AMD64") else ()
+)  # gcc prefers 256-bit vectors even where AVX-512 runs this kernel 1.2 times faster
 LINK_FLAGS = ("-shared", "-lmvec", "-lm")
 
 #: Effects the kernel implements; any other effect selects the numpy path.
@@ -149,8 +152,6 @@ def _cpu_key() -> str:
         text = Path("/proc/cpuinfo").read_text()
         return next(line for line in text.splitlines() if line.startswith("flags"))
     except (OSError, StopIteration):
-        import platform
-
         return platform.processor() or platform.machine()
 
 
@@ -253,8 +254,11 @@ def choose_kernel(scene) -> str:
             return "compiled"
         reason = f"the C kernel is unavailable: {failure()}"
         if wanted == "auto":
-            warnings.warn(f"masweep: using the numpy kernel ({reason})", RuntimeWarning, stacklevel=2)
-    if wanted == "compiled":  # build_scene refuses unsupported scenes; a Scene built by hand may not
+            warnings.warn(
+                f"masweep: using the numpy kernel ({reason})", RuntimeWarning, stacklevel=2
+            )
+    # build_scene refuses 'compiled' for unsupported scenes; a Scene made by hand may not.
+    if wanted == "compiled":
         raise RuntimeError(f"numerics.kernel = 'compiled' cannot run this scene: {reason}")
     return "numpy"
 
@@ -306,7 +310,9 @@ class CompiledStepper:
             ctypes.byref(tally),
         )
         if status != 0:
-            raise RuntimeError(f"compiled kernel: {ERRORS.get(status, status)} at t = {time.value} s")
+            raise RuntimeError(
+                f"compiled kernel: {ERRORS.get(status, status)} at t = {time.value} s"
+            )
         pop.n, pop.weight, pop.merged_away = self.pop.n, self.pop.weight, self.pop.merged_away
         for key in ("impacts", "welds", "fractures"):
             engine.tally[key] += getattr(tally, key)
@@ -326,9 +332,13 @@ def _params(engine) -> _Params:
     # The terms of model.fracture.log_critical_crack_length that do not vary per particle,
     # summed in its order.
     jc = critical_j_integral(props["fracture_toughness"][0], props["elastic_modulus"][0])
-    prefactor = np.log(jc) + m * np.log(props["strength_coefficient"][0]) - np.log(np.pi) - 0.5 * np.log(m)
+    prefactor = (
+        np.log(jc) + m * np.log(props["strength_coefficient"][0]) - np.log(np.pi) - 0.5 * np.log(m)
+    )
     nu, modulus = props["poisson_ratio"][0], props["elastic_modulus"][0]
-    delta = (np.pi if physics.compliance == "printed" else 1.0) * ((1.0 - nu**2) / (np.pi * modulus))
+    delta = (np.pi if physics.compliance == "printed" else 1.0) * (
+        (1.0 - nu**2) / (np.pi * modulus)
+    )
     ductile = props["ductile"][0] > 0.5
     critical_strain = (
         2.0 * props["fracture_strain"][0] if ductile else props["fracture_strain"][0] / nu

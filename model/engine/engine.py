@@ -25,7 +25,7 @@ from model.contact import centre_approach
 from model.effects import EFFECTS, process_classes
 from model.effects.base import Var
 from model.engine import statistics
-from model.engine.compiled import CompiledStepper, choose_kernel
+from model.engine.compiled import CompiledStepper, choose_kernel, unsupported
 from model.engine.population import Population, mix
 from model.engine.streams import make_streams
 from model.geometry import fractured_shape, welded_shape
@@ -340,15 +340,17 @@ def catch_rate(mill, coating_hardness: float, powder_density: float) -> float:
 def expected_cost(scene) -> float:
     """A relative cost of running `scene`, for ordering work (longest first).
 
-    Particle-impacts at the initial catch rate, plus the per-step overhead, which is worth
-    about 4000 particle-impacts (measured: benchmarks and the accuracy study).
+    Particle-impacts at the initial catch rate, plus the per-step overhead of the numpy
+    kernel, which is worth about 4000 particle-impacts (measured: benchmarks and the
+    accuracy study); the compiled kernel's is a small share of the step's own work.
     """
     fractions = np.array([s.volume_fraction for s in scene.powder])
     hardness = float(np.dot(fractions, [s.hardness for s in scene.powder]))
     density = float(np.dot(fractions, [s.density for s in scene.powder]))
     impacts = catch_rate(scene.mill, hardness, density) * scene.milling_time
     p = scene.numerics.catch_probability
-    return impacts * (scene.numerics.particles + 4000.0 / p)
+    numpy_kernel = scene.numerics.kernel == "numpy" or unsupported(scene) is not None
+    return impacts * (scene.numerics.particles + (4000.0 / p if numpy_kernel else 0.0))
 
 
 def output_times(milling_time: float, interval: float) -> np.ndarray:
