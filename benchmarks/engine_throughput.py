@@ -68,32 +68,23 @@ def counting_transcendentals():
             setattr(np, name, function)
 
 
-def measure_engine(particles: int, kernel: str, repeats: int = 3) -> dict:
-    """Best-of-`repeats` throughput of one kernel, and the numpy path's transcendental count.
-
-    The count comes from the numpy kernel (the compiled one calls C, which numpy cannot
-    see); both kernels take the same steps over the same particles (tests/test_compiled.py).
-    """
+def transcendentals_per_impact(particles: int) -> float:
+    """Counted on the numpy kernel: the compiled one calls C, which numpy cannot see.  Both
+    take the same steps over the same particles (tests/test_compiled.py)."""
     with counting_transcendentals() as counts:
-        reference = Engine(full_effect_cu_scene(particles).with_numerics(kernel="numpy"))
-        reference.run()
-    scene = full_effect_cu_scene(particles).with_numerics(kernel=kernel)
-    times = []
-    for _ in range(repeats):
-        engine = Engine(scene)
-        start = time.perf_counter()
+        engine = Engine(full_effect_cu_scene(particles).with_numerics(kernel="numpy"))
         engine.run()
-        times.append(time.perf_counter() - start)
-    impacts = float(engine.particle_impacts)
-    return {
-        "particle_impacts": impacts,
-        "seconds": min(times),
-        "transcendental_per_impact": counts["elements"] / reference.particle_impacts,
-        "mean_step_size": impacts / engine.steps,
-    }
+    return counts["elements"] / engine.particle_impacts
 
 
-def measure_kernel(size: int, operations: int, repeats: int = 200) -> float:
+def time_engine(scene) -> tuple[float, Engine]:
+    engine = Engine(scene)
+    start = time.perf_counter()
+    engine.run()
+    return time.perf_counter() - start, engine
+
+
+def measure_kernel(size: int, operations: int, repeats: int) -> float:
     """Seconds per element of a numpy pass doing `operations` transcendental calls."""
     rng = np.random.default_rng(0)
     x = rng.uniform(0.5, 1.5, size)
@@ -108,30 +99,38 @@ def measure_kernel(size: int, operations: int, repeats: int = 200) -> float:
     return best / size
 
 
-def run(particles: int = 4096) -> dict:
-    engine = measure_engine(particles, "compiled")
-    numpy_engine = measure_engine(particles, "numpy", repeats=1)
-    operations = int(round(engine["transcendental_per_impact"]))
-    per_element = measure_kernel(int(engine["mean_step_size"]), operations)
-    throughput = engine["particle_impacts"] / engine["seconds"]
-    numpy_throughput = numpy_engine["particle_impacts"] / numpy_engine["seconds"]
-    kernel = 1.0 / per_element
+def run(particles: int = 4096, rounds: int = 7) -> dict:
+    """Engine and reference kernel measured in alternation, `rounds` times; best of each."""
+    per_impact = transcendentals_per_impact(particles)
+    operations = int(round(per_impact))
+    scene = full_effect_cu_scene(particles)  # the default kernel
+    _, engine = time_engine(scene)  # warm-up: builds or loads the compiled library
+    size = int(engine.particle_impacts / engine.steps)  # mean particles caught per step
+    engine_seconds, kernel_seconds = [], []
+    for _ in range(rounds):
+        engine_seconds.append(time_engine(scene)[0])
+        kernel_seconds.append(measure_kernel(size, operations, repeats=30))
+    numpy_seconds, _ = time_engine(scene.with_numerics(kernel="numpy"))
+    throughput = engine.particle_impacts / min(engine_seconds)
+    numpy_throughput = engine.particle_impacts / numpy_seconds
+    kernel = 1.0 / min(kernel_seconds)
     result = {
         "particles": particles,
+        "kernel": engine.kernel,
         "particle_impacts_per_second": throughput,
         "numpy_particle_impacts_per_second": numpy_throughput,
         "kernel_particle_impacts_per_second": kernel,
-        "transcendental_per_impact": engine["transcendental_per_impact"],
+        "transcendental_per_impact": per_impact,
         "ratio_to_kernel": kernel / throughput,
     }
     print(f"engine: full-effect Cu scene, {particles} particles, one core")
     print(
-        f"  compiled kernel (the default): {throughput:.3g} particle-impacts/s "
-        f"({engine['transcendental_per_impact']:.1f} transcendental operations per particle-impact)"
+        f"  {engine.kernel} kernel (the default): {throughput:.3g} particle-impacts/s "
+        f"({per_impact:.1f} transcendental operations per particle-impact)"
     )
-    print(f"  numpy kernel (the reference): {numpy_throughput:.3g} particle-impacts/s")
+    print(f"  numpy kernel: {numpy_throughput:.3g} particle-impacts/s")
     print(
-        f"  reference kernel ({operations} transcendental passes over {int(engine['mean_step_size'])} "
-        f"elements): {kernel:.3g} /s; ratio {result['ratio_to_kernel']:.1f}"
+        f"  reference kernel ({operations} transcendental passes over {size} elements): "
+        f"{kernel:.3g} /s; ratio {result['ratio_to_kernel']:.1f} (best of {rounds} rounds each)"
     )
     return result

@@ -29,12 +29,19 @@ from pathlib import Path
 
 import numpy as np
 
-from model.fracture import critical_j_integral
+from model.appendix_a import hertz_compliance
 
 SOURCE = Path(__file__).with_name("kernel.c")
 #: -ffast-math only at compile time: linking with it would set flush-to-zero for the
 #: whole process (crtfastmath), changing numpy's results elsewhere.
-COMPILE_FLAGS = ("-O3", "-ffast-math", "-march=native", "-fPIC", "-std=c11") + (
+COMPILE_FLAGS = (
+    "-O3",
+    "-ffast-math",
+    "-march=native",
+    "-fvect-cost-model=unlimited",
+    "-fPIC",
+    "-std=c11",
+) + (
     ("-mprefer-vector-width=512",) if platform.machine() in ("x86_64", "AMD64") else ()
 )  # gcc prefers 256-bit vectors even where AVX-512 runs this kernel 1.2 times faster
 LINK_FLAGS = ("-shared", "-lmvec", "-lm")
@@ -220,7 +227,10 @@ def library():
             ctypes.POINTER(ctypes.c_double),
             ctypes.c_double,
             ctypes.POINTER(_Tally),
+            ctypes.c_void_p,
         ]
+        lib.masweep_scratch_bytes.restype = ctypes.c_int64
+        lib.masweep_scratch_bytes.argtypes = [ctypes.c_int64]
         _library = lib
     return _library
 
@@ -282,6 +292,8 @@ class CompiledStepper:
         pop._reserve(4 * engine.target + 4)
         self.pop = _Pop()
         self._bind_arrays()
+        # The kernel's scratch, allocated once and zeroed (kernel.c, masweep_scratch_bytes).
+        self.scratch = np.zeros(self.lib.masweep_scratch_bytes(pop._capacity), dtype=np.uint8)
 
     def _bind_arrays(self):
         pop = self.engine.pop
@@ -308,6 +320,7 @@ class CompiledStepper:
             ctypes.byref(time),
             t_end,
             ctypes.byref(tally),
+            self.scratch.ctypes.data,
         )
         if status != 0:
             raise RuntimeError(
@@ -324,26 +337,42 @@ class CompiledStepper:
                 engine.counters[name] += value
 
 
+#: Scalars the kernel takes unchanged from the mill and from the (one) species.
+MILL_PARAMS = (
+    "ball_radius",
+    "ball_density",
+    "coating_thickness",
+    "media_hardness",
+    "collision_frequency",
+    "powder_charge",
+    "packing_fraction",
+)
+MATERIAL_PARAMS = (
+    "ductile",
+    "hardness",
+    "strength_coefficient",
+    "hardening_exponent",
+    "saturation_hardness",
+    "voce_strain",
+    "tensile_strength",
+)
+
+
 def _params(engine) -> _Params:
-    scene, props = engine.scene, engine.props
-    mill, physics, numerics = scene.mill, scene.physics, scene.numerics
-    (species,) = scene.powder
-    m = 1.0 / props["hardening_exponent"][0]
-    # The terms of model.fracture.log_critical_crack_length that do not vary per particle,
-    # summed in its order.
-    jc = critical_j_integral(props["fracture_toughness"][0], props["elastic_modulus"][0])
-    prefactor = (
-        np.log(jc) + m * np.log(props["strength_coefficient"][0]) - np.log(np.pi) - 0.5 * np.log(m)
-    )
-    nu, modulus = props["poisson_ratio"][0], props["elastic_modulus"][0]
-    delta = (np.pi if physics.compliance == "printed" else 1.0) * (
-        (1.0 - nu**2) / (np.pi * modulus)
-    )
-    ductile = props["ductile"][0] > 0.5
-    critical_strain = (
-        2.0 * props["fracture_strain"][0] if ductile else props["fracture_strain"][0] / nu
-    )
-    law = species.hardness_law
+    """The kernel's parameters, computed as the processes compute them (same rounding)."""
+    scene, physics = engine.scene, engine.scene.physics
+    species = {name: values[0] for name, values in engine.props.items()}
+    m = 1.0 / species["hardening_exponent"]
+    prefactor = critical_strain = 0.0
+    if scene.has("fracture"):  # the terms of log_critical_crack_length not varying per particle
+        prefactor = (
+            np.log(species["critical_j"])  # critical_j and critical_strain: Fracture.allocate
+            + m * np.log(species["strength_coefficient"])
+            - np.log(np.pi)
+            - 0.5 * np.log(m)
+        )
+        critical_strain = species["critical_strain"]
+    compliance = np.pi if physics.compliance == "printed" else 1.0  # as Coalescence.allocate
     return _Params(
         hardening=scene.has("hardening"),
         welding=scene.has("welding"),
@@ -351,34 +380,22 @@ def _params(engine) -> _Params:
         lamellae=scene.has("lamellae"),
         pairing=engine.pairing,
         pcg64=type(engine.streams["impacts"].bit_generator) is np.random.PCG64,
-        law=LAWS[law],
+        law=LAWS[scene.powder[0].hardness_law],
         exposure=EXPOSURE_MODES[physics.exposure],
         clock_since_formation=physics.fracture_clock == "since_formation",
         strength_flow=physics.strength == "flow",
         weld_zone=physics.weld_region == "plastic_zone",
         target=engine.target,
-        catch_probability=numerics.catch_probability,
-        velocity=mill.impact_velocity,
-        ball_radius=mill.ball_radius,
-        ball_density=mill.ball_density,
-        coating_thickness=mill.coating_thickness,
-        media_hardness=mill.media_hardness,
-        collision_frequency=mill.collision_frequency,
-        powder_charge=mill.powder_charge,
-        packing_fraction=mill.packing_fraction,
+        catch_probability=scene.numerics.catch_probability,
+        velocity=scene.mill.impact_velocity,
         mean_density=engine.mean_density,
         max_strain=physics.max_impact_strain,
         rate_limit=physics.dynamic_strain_rate_limit,
         matching=physics.matching_constant,
-        delta=delta,
-        ductile=props["ductile"][0],
-        hardness=props["hardness"][0],
-        strength_coefficient=props["strength_coefficient"][0],
-        hardening_exponent=props["hardening_exponent"][0],
-        saturation_hardness=props["saturation_hardness"][0],
-        voce_strain=props["voce_strain"][0],
-        tensile_strength=props["tensile_strength"][0],
+        delta=compliance * hertz_compliance(species["elastic_modulus"], species["poisson_ratio"]),
         critical_strain=critical_strain,
         log_crack_prefactor=prefactor,
         crack_exponent=m,
+        **{name: getattr(scene.mill, name) for name in MILL_PARAMS},
+        **{name: species[name] for name in MATERIAL_PARAMS},
     )

@@ -744,40 +744,39 @@ static double catch_rate(const Params *P, double coating) /* engine.catch_rate *
     return P->collision_frequency * trapped / P->powder_charge;
 }
 
-static void *scratch(Work *w, int64_t capacity)
-{
-    double **doubles[] = {&w->draw, &w->position, &w->H, &w->V, &w->f, &w->rad,
-                          &w->strain, &w->x, &w->S, &w->fs, &w->ss, &w->tmp, &w->log_q, &w->threshold};
-    for (size_t i = 0; i < sizeof doubles / sizeof *doubles; i++)
-        if (!(*doubles[i] = malloc((size_t)capacity * sizeof(double)))) return NULL;
-    if (!(w->slots = malloc((size_t)capacity * sizeof(int64_t)))) return NULL;
-    if (!(w->index = malloc((size_t)capacity * sizeof(int64_t)))) return NULL;
-    if (!(w->removed = malloc((size_t)capacity * sizeof(int64_t)))) return NULL;
-    if (!(w->fractured = calloc((size_t)capacity, 1))) return NULL;
-    if (!(w->dead = calloc((size_t)capacity, 1))) return NULL;
-    if (!(w->decision = calloc((size_t)capacity, 1))) return NULL;
-    return w;
-}
+/* Scratch memory: 14 double, 3 int64 and 3 byte arrays of `capacity` each, 64-byte aligned.
+ * The caller allocates it once, zeroed (the `dead` flags must start clear; every step
+ * leaves them clear), and passes it to every call: fresh memory each call would be
+ * paid for in page faults. */
+#define SCRATCH_ARRAYS 20
+static int64_t stride(int64_t capacity) { return (capacity * 8 + 63) / 64 * 64; }
 
-static void release(Work *w)
+int64_t masweep_scratch_bytes(int64_t capacity) { return SCRATCH_ARRAYS * stride(capacity) + 64; }
+
+static void carve(Work *w, unsigned char *memory, int64_t capacity)
 {
-    void *all[] = {w->draw, w->position, w->H, w->V, w->f, w->rad, w->strain, w->x, w->S,
-                   w->fs, w->ss, w->tmp, w->log_q, w->threshold, w->slots, w->index, w->removed, w->fractured, w->dead, w->decision};
-    for (size_t i = 0; i < sizeof all / sizeof *all; i++) free(all[i]);
+    unsigned char *at = memory + (64 - (uintptr_t)memory % 64) % 64;
+    double **doubles[] = {&w->draw, &w->position, &w->H, &w->V, &w->f, &w->rad, &w->strain,
+                          &w->x, &w->S, &w->fs, &w->ss, &w->tmp, &w->log_q, &w->threshold};
+    int64_t **integers[] = {&w->slots, &w->index, &w->removed};
+    unsigned char **bytes[] = {&w->fractured, &w->dead, &w->decision};
+    for (size_t i = 0; i < sizeof doubles / sizeof *doubles; i++, at += stride(capacity))
+        *doubles[i] = (double *)at;
+    for (size_t i = 0; i < sizeof integers / sizeof *integers; i++, at += stride(capacity))
+        *integers[i] = (int64_t *)at;
+    for (size_t i = 0; i < sizeof bytes / sizeof *bytes; i++, at += stride(capacity))
+        *bytes[i] = at;
 }
 
 /* Steps from time *t to t_end (the next output time), as Engine.run does.  Returns OK or a
  * negative error; *t is left at the time reached. */
 int masweep_advance(const Params *P, Pop *pop, bitgen_t *impacts, bitgen_t *pairing, double *t,
-                    double t_end, Tally *T)
+                    double t_end, Tally *T, unsigned char *memory)
 {
-    Work w = {0};
+    Work w;
     int status = OK;
+    carve(&w, memory, pop->capacity);
     w.arrays = arrays_of(pop);
-    if (!scratch(&w, pop->capacity)) {
-        release(&w);
-        return ERR_MEMORY;
-    }
     while (status == OK) {
         if (pop->n < 1) {
             status = ERR_EMPTY;
@@ -804,6 +803,5 @@ int masweep_advance(const Params *P, Pop *pop, bitgen_t *impacts, bitgen_t *pair
         *t = arrive ? t_end : *t + dt;
         if (arrive) break;
     }
-    release(&w);
     return status;
 }
