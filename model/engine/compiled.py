@@ -197,9 +197,8 @@ def _build(compiler: str) -> Path:
                 os.replace(lib, directory / name)  # atomic: concurrent builds cannot clash
             return directory / name
         except subprocess.CalledProcessError as error:
-            raise RuntimeError(
-                f"building {SOURCE.name} failed: {error.stderr.strip().splitlines()[-1:]}"
-            ) from None
+            last = (error.stderr.strip().splitlines() or ["(no message)"])[-1]
+            raise RuntimeError(f"building {SOURCE.name} failed: {last}") from None
         except OSError as error:
             last_error = error
     raise RuntimeError(f"no writable directory to build {SOURCE.name} in: {last_error}")
@@ -231,6 +230,14 @@ def library():
         ]
         lib.masweep_scratch_bytes.restype = ctypes.c_int64
         lib.masweep_scratch_bytes.argtypes = [ctypes.c_int64]
+        sizes = (ctypes.c_int64 * 3)()
+        lib.masweep_struct_sizes(sizes)
+        expected = [ctypes.sizeof(s) for s in (_Params, _Pop, _Tally)]
+        if list(sizes) != expected:  # kernel.c and this module disagree: never run it
+            _failure = (
+                f"kernel.c's structs ({list(sizes)} bytes) differ from compiled.py's ({expected})"
+            )
+            return None
         _library = lib
     return _library
 
@@ -290,10 +297,11 @@ class CompiledStepper:
         pop = engine.pop
         # n <= 2 target after each step and fractures at most double it within one.
         pop._reserve(4 * engine.target + 4)
+        self.capacity = pop._capacity
         self.pop = _Pop()
         self._bind_arrays()
         # The kernel's scratch, allocated once and zeroed (kernel.c, masweep_scratch_bytes).
-        self.scratch = np.zeros(self.lib.masweep_scratch_bytes(pop._capacity), dtype=np.uint8)
+        self.scratch = np.zeros(self.lib.masweep_scratch_bytes(self.capacity), dtype=np.uint8)
 
     def _bind_arrays(self):
         pop = self.engine.pop
@@ -304,11 +312,14 @@ class CompiledStepper:
                 setattr(self.pop, field, array.ctypes.data)
             else:
                 setattr(self.pop, field, None)
-        self.pop.capacity = pop._capacity
+        if pop._capacity != self.capacity:  # the scratch is sized for it
+            raise RuntimeError("the population's capacity changed under the compiled kernel")
+        self.pop.capacity = self.capacity
 
     def advance(self, t: float, t_end: float) -> None:
         """Steps from t to the output time t_end, as Engine.run does with Engine._step."""
         engine, pop = self.engine, self.engine.pop
+        self._bind_arrays()  # cheap, and safe should anything have reallocated them
         self.pop.n, self.pop.weight, self.pop.merged_away = pop.n, pop.weight, pop.merged_away
         tally, time = _Tally(), ctypes.c_double(t)
         streams = engine.streams

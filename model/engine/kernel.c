@@ -18,7 +18,6 @@
 
 #define PI 3.14159265358979323846
 #define SHAPE_FACTOR_FLOOR 1e-6 /* model.geometry.SHAPE_FACTOR_FLOOR */
-#define PLASTIC_COMPLIANCE_RATIO (2.0 / 3.0)
 
 /* numpy/random/bitgen.h: the C interface of a numpy BitGenerator. */
 typedef struct {
@@ -137,6 +136,12 @@ typedef struct {
 } Tally;
 
 enum { OK = 0, ERR_MEMORY = -1, ERR_CAPACITY = -2, ERR_EMPTY = -3 };
+
+/* Sizes of the structs compiled.py mirrors with ctypes, checked when it loads the library. */
+void masweep_struct_sizes(int64_t *sizes)
+{
+    sizes[0] = sizeof(Params), sizes[1] = sizeof(Pop), sizes[2] = sizeof(Tally);
+}
 
 #define N_ARRAYS 8
 

@@ -10,6 +10,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from model.engine import Engine
+from model.engine.compiled import unsupported
 from model.scene import DEFAULT_EFFECTS, build_scene
 
 # Validity counters, by the name the datasets give them.
@@ -67,15 +68,19 @@ def hard_scene(
 def run_case(
     scene, *, domain: Iterable[str] = (), information: Iterable[str] = (), quiet: Iterable[str] = ()
 ):
-    """Run `scene`, check every invariant and the validity counters; return (engine, dataset).
+    """Run `scene` on every kernel that can run it (numpy always, compiled where it applies),
+    check every invariant and the validity counters; return the last (engine, dataset).
 
     domain: exactly the domain counters the scene raises (every other one must stay 0);
     information: information counters that must be raised; quiet: ones that must not.
     """
-    engine = Engine(scene)
-    ds = engine.run()
-    check_invariants(scene, engine, ds)
-    check_counters(ds, domain=domain, information=information, quiet=quiet)
+    kernels = ["numpy"] + (["compiled"] if unsupported(scene) is None else [])
+    for kernel in kernels:
+        engine = Engine(scene.with_numerics(kernel=kernel))
+        ds = engine.run()
+        assert ds.attrs["kernel"] == kernel
+        check_invariants(scene, engine, ds)
+        check_counters(ds, domain=domain, information=information, quiet=quiet)
     return engine, ds
 
 
