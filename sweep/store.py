@@ -520,6 +520,15 @@ def combine(campaign: Campaign, datasets: dict[str, xr.Dataset]) -> xr.Dataset:
     for name in _variable_names(datasets):
         variables[name] = _combined_variable(name, where, engine_index, datasets)
     coords = dict(where.coords)
+    kernels = np.full(where.shape, "", dtype=object)  # "" where a scene has not finished
+    for scene_id, ds in datasets.items():
+        for position in where.positions[scene_id]:
+            kernels[position] = ds.attrs.get("kernel", "")
+    coords["kernel"] = (
+        where.dims,
+        kernels.astype(str),
+        {"long_name": "time-step kernel that ran the scene (numerics.kernel: compiled or numpy)"},
+    )
     for dim, values in engine_index.items():
         coords[dim] = (dim, values, first[dim].attrs)
     for name, coord in first.coords.items():  # e.g. size_bin_lower: fixed by the engine

@@ -123,6 +123,9 @@ def test_factorial_campaign_has_one_dimension_per_axis_then_replicate(factorial)
     assert ds["replicate"].values.tolist() == [0, 1]
     assert ds["scene_id"].dims == ("impact_velocity", "strength", "replicate")
     assert set(ds["scene_id"].values.ravel()) == {entry.id for entry in campaign.scenes}
+    # which kernel ran each scene: one Cu species, so the compiled one (model.engine.compiled)
+    assert ds["kernel"].dims == ds["scene_id"].dims
+    assert set(ds["kernel"].values.ravel()) == {"compiled"}
 
 
 def test_campaign_file_carries_the_campaign_and_every_variable_its_units(factorial):
