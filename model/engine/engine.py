@@ -12,6 +12,10 @@ One time step of length dt (docs/model.md, "Milling-time scheme"):
    of each of its members.
 3. The processes of the scene's effects run in order on the caught particles; welds and
    fractures change the population through `weld` and `fracture` below.
+
+That is the numpy kernel (`_advance`, `_step`).  Where `numerics.kernel` selects the
+compiled one (model/engine/compiled.py), `CompiledStepper.advance` runs the same steps in
+C between output times instead; outputs are recorded here either way (docs/model.md 3.10).
 """
 
 import json
