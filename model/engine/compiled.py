@@ -297,6 +297,7 @@ class CompiledStepper:
         pop = engine.pop
         # n <= 2 target after each step and fractures at most double it within one.
         pop._reserve(4 * engine.target + 4)
+        pop.pack()
         self.capacity = pop._capacity
         self.pop = _Pop()
         self._bind_arrays()

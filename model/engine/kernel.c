@@ -754,7 +754,9 @@ static double catch_rate(const Params *P, double coating) /* engine.catch_rate *
  * leaves them clear), and passes it to every call: fresh memory each call would be
  * paid for in page faults. */
 #define SCRATCH_ARRAYS 20
-static int64_t stride(int64_t capacity) { return (capacity * 8 + 63) / 64 * 64; }
+/* Each array's share, rounded to 64 bytes plus 64 x 5 more, so that arrays read at the
+ * same index do not fall on the same cache sets (4 KiB aliasing). */
+static int64_t stride(int64_t capacity) { return (capacity * 8 + 63) / 64 * 64 + 320; }
 
 int64_t masweep_scratch_bytes(int64_t capacity) { return SCRATCH_ARRAYS * stride(capacity) + 64; }
 

@@ -83,6 +83,20 @@ class Population:
             grown[: len(array)] = array
             self._arrays[name] = grown
 
+    def pack(self, stagger: int = 40) -> None:
+        """Move every array into one block, each `stagger` values further from a page
+        boundary than the last, so that arrays read at the same index fall on different
+        cache sets (the compiled kernel reads many of them together)."""
+        stride = self._capacity + stagger
+        sizes = [array.size // self._capacity for array in self._arrays.values()]
+        block = np.zeros(stride * sum(sizes))
+        at = 0
+        for (name, array), size in zip(list(self._arrays.items()), sizes, strict=True):
+            view = block[at : at + array.size].reshape(array.shape)
+            view[...] = array
+            self._arrays[name] = view
+            at += stride * size
+
     # --- changes of the particle count ----------------------------------------------------
 
     def duplicate(self, slots) -> np.ndarray:
