@@ -339,6 +339,19 @@ def test_remove_fills_holes_from_the_end():
     assert sorted(pop.volume) == sorted(volume[[0, 3, 4]])
 
 
+def test_packing_keeps_every_value_and_staggers_the_arrays():
+    pop = _population(n=6)
+    before = {name: pop[name].copy() for name in pop.names}
+    pop.pack(stagger=40)
+    starts = [pop._arrays[name].ctypes.data for name in pop.names]
+    assert np.all(np.diff(starts) % 4096 != 0)  # no two arrays at the same page offset
+    for name, values in before.items():
+        np.testing.assert_array_equal(pop[name], values)
+    pop.duplicate(np.array([0]))  # and the population still works as before
+    pop.remove(np.array([1]))
+    assert pop.n == 6 and pop.volume[1] == before["volume"][0]
+
+
 # --- the readings under [scene.physics] ------------------------------------------------------
 
 ALTERNATIVE_READINGS = [
