@@ -154,6 +154,7 @@ typedef struct {
 /* Scratch arrays, one per role, each `capacity` long. */
 typedef struct {
     double *draw, *position, *H, *V, *f, *rad, *strain, *x, *S, *fs, *ss, *tmp, *log_q, *threshold;
+    double *third, *ra, *rb, *ta, *tb;
     int64_t *slots, *index, *removed;
     unsigned char *fractured, *dead, *decision;
     Arrays arrays;
@@ -525,21 +526,21 @@ HOT fracture_events(const Params *P, int64_t count, double *restrict V, double *
     }
 }
 
-/* Engine._merge_core with the merge hooks of hardening and exposure, A-A: a (in/out) takes
- * b.  Volumes add, shapes by geometry.welded_shape, strain by held volume, oxide spread. */
+/* Engine._merge_core with the merge hooks of hardening and exposure, A-A: a (in/out; fa
+ * out) takes b.  Volumes add, shapes by geometry.welded_shape (from the members' R_p and
+ * f^(1/3) as this step computed them), strain by held volume, oxide spread. */
 HOT weld_events(const Params *P, int64_t count, double *restrict Va, const double *restrict Vb,
-                double *restrict fa, const double *restrict fb, double *restrict Ha,
+                double *restrict fa, const double *restrict ra, const double *restrict rb,
+                const double *restrict ta, const double *restrict tb, double *restrict Ha,
                 const double *restrict Hb, double *restrict ea, const double *restrict eb,
                 double *restrict xa, const double *restrict xb, double *restrict Sa,
                 const double *restrict Sb, double *restrict share)
 {
     const double bare = P->exposure == EXPOSURE_SINCE_FORMATION ? 0.0 : 1.0;
     for (int64_t q = 0; q < count; q++) {
-        double ra = radius_of(Va[q]), rb = radius_of(Vb[q]);
-        double ta = cbrt(fa[q]), tb = cbrt(fb[q]);
         double volume = Va[q] + Vb[q];
-        double rad = cbrt(ra * ra * ra + 1.0 * (rb * rb * rb));
-        double shape = as_oblate((ra * (ta * ta) + rb * (tb * tb)) / rad);
+        double rad = cbrt(ra[q] * ra[q] * ra[q] + 1.0 * (rb[q] * rb[q] * rb[q]));
+        double shape = as_oblate((ra[q] * (ta[q] * ta[q]) + rb[q] * (tb[q] * tb[q])) / rad);
         share[q] = Vb[q] / volume;
         Ha[q] = mix(Ha[q], Hb[q], share[q]);
         double mixed = Va[q] * ea[q] + Vb[q] * eb[q]; /* Hardening.merge (held > 0) */
@@ -685,7 +686,10 @@ static int step(const Params *P, Pop *pop, Work *w, bitgen_t *impacts, bitgen_t 
     int64_t welds = 0;
     if (P->welding && pairs > 0) {
         /* c = R_p f^(-1/3), Eq. 18, at the deformed shape (fractured particles do not weld). */
-        for (int64_t k = 0; k < 2 * pairs; k++) w->tmp[k] = w->rad[k] / cbrt(w->f[k]);
+        for (int64_t k = 0; k < 2 * pairs; k++) {
+            w->third[k] = cbrt(w->f[k]);
+            w->tmp[k] = w->rad[k] / w->third[k];
+        }
         weld_criterion(P, pairs, coating, w->H, w->V, w->rad, w->tmp, w->x, w->fractured,
                        w->decision);
         int64_t *which = w->index;
@@ -693,21 +697,25 @@ static int step(const Params *P, Pop *pop, Work *w, bitgen_t *impacts, bitgen_t 
             which[welds] = j;
             welds += w->decision[j];
         }
-        /* Gathered copies of both members (the per-caught arrays are free by now). */
-        double *Va = w->draw, *Vb = w->position, *fa = w->H, *fb = w->V, *Ha = w->f;
-        double *Hb = w->rad, *ea = w->strain, *eb = w->ss, *xa = w->x, *xb = w->S;
-        double *Sa = w->fs, *Sb = w->log_q, *share = w->threshold;
+        /* Gathered copies of both members (the per-caught arrays but rad and third are free
+         * by now).  Welders kept their volume and deformed shape: R_p and f^(1/3) are this
+         * step's. */
+        double *Va = w->draw, *Vb = w->position, *fa = w->H, *Ha = w->f, *Hb = w->V;
+        double *ea = w->strain, *eb = w->ss, *xa = w->x, *xb = w->S, *Sa = w->fs;
+        double *Sb = w->log_q, *share = w->threshold;
         for (int64_t q = 0; q < welds; q++) {
-            int64_t a = slots[which[q]], b = slots[which[q] + pairs];
+            int64_t j = which[q], a = slots[j], b = slots[j + pairs];
+            w->ra[q] = w->rad[j], w->rb[q] = w->rad[j + pairs];
+            w->ta[q] = w->third[j], w->tb[q] = w->third[j + pairs];
             Va[q] = pop->volume[a], Vb[q] = pop->volume[b];
-            fa[q] = pop->shape[a], fb[q] = pop->shape[b];
             Ha[q] = pop->hardness[a], Hb[q] = pop->hardness[b];
             ea[q] = P->hardening ? pop->species_strain[a] : 0.0;
             eb[q] = P->hardening ? pop->species_strain[b] : 0.0;
             xa[q] = pop->exposed[a], xb[q] = pop->exposed[b];
             Sa[q] = pop->surface_area[a], Sb[q] = pop->surface_area[b];
         }
-        weld_events(P, welds, Va, Vb, fa, fb, Ha, Hb, ea, eb, xa, xb, Sa, Sb, share);
+        weld_events(P, welds, Va, Vb, fa, w->ra, w->rb, w->ta, w->tb, Ha, Hb, ea, eb, xa, xb, Sa,
+                    Sb, share);
         if (P->hardening) hardening_law_of(P, welds, ea, Ha); /* Hardening.merge: the law */
         for (int64_t q = 0; q < welds; q++) {
             int64_t a = slots[which[q]], b = slots[which[q] + pairs];
@@ -749,11 +757,11 @@ static double catch_rate(const Params *P, double coating) /* engine.catch_rate *
     return P->collision_frequency * trapped / P->powder_charge;
 }
 
-/* Scratch memory: 14 double, 3 int64 and 3 byte arrays of `capacity` each, 64-byte aligned.
+/* Scratch memory: 19 double, 3 int64 and 3 byte arrays of `capacity` each, 64-byte aligned.
  * The caller allocates it once, zeroed (the `dead` flags must start clear; every step
  * leaves them clear), and passes it to every call: fresh memory each call would be
  * paid for in page faults. */
-#define SCRATCH_ARRAYS 20
+#define SCRATCH_ARRAYS 25
 /* Each array's share, rounded to 64 bytes plus 64 x 5 more, so that arrays read at the
  * same index do not fall on the same cache sets (4 KiB aliasing). */
 static int64_t stride(int64_t capacity) { return (capacity * 8 + 63) / 64 * 64 + 320; }
@@ -764,7 +772,8 @@ static void carve(Work *w, unsigned char *memory, int64_t capacity)
 {
     unsigned char *at = memory + (64 - (uintptr_t)memory % 64) % 64;
     double **doubles[] = {&w->draw, &w->position, &w->H, &w->V, &w->f, &w->rad, &w->strain,
-                          &w->x, &w->S, &w->fs, &w->ss, &w->tmp, &w->log_q, &w->threshold};
+                          &w->x, &w->S, &w->fs, &w->ss, &w->tmp, &w->log_q, &w->threshold,
+                          &w->third, &w->ra, &w->rb, &w->ta, &w->tb};
     int64_t **integers[] = {&w->slots, &w->index, &w->removed};
     unsigned char **bytes[] = {&w->fractured, &w->dead, &w->decision};
     for (size_t i = 0; i < sizeof doubles / sizeof *doubles; i++, at += stride(capacity))
