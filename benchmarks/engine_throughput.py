@@ -84,23 +84,26 @@ def time_engine(scene) -> tuple[float, Engine]:
     return time.perf_counter() - start, engine
 
 
-def measure_kernel(size: int, operations: int, repeats: int) -> float:
-    """Seconds per element of a numpy pass doing `operations` transcendental calls."""
+def measure_kernel(size: int, operations: int, passes: int) -> float:
+    """Seconds per element of `passes` numpy passes, each `operations` transcendental calls
+    over `size` elements: with passes = the engine's steps, the same number of elements as
+    the engine's particle-impacts, timed as one block like an engine run."""
     rng = np.random.default_rng(0)
     x = rng.uniform(0.5, 1.5, size)
     out = np.empty(size)
-    best = np.inf
-    for _ in range(repeats):
-        start = time.perf_counter()
+    start = time.perf_counter()
+    for _ in range(passes):
         np.copyto(out, x)
         for k in range(operations):
             (np.log if k % 2 == 0 else np.exp)(out, out=out)
-        best = min(best, time.perf_counter() - start)
-    return best / size
+    return (time.perf_counter() - start) / (passes * size)
 
 
 def run(particles: int = 4096, rounds: int = 7) -> dict:
-    """Engine and reference kernel measured in alternation, `rounds` times; best of each."""
+    """Engine and reference kernel measured in alternation, `rounds` times; best of each.
+
+    Both are timed over the same work (the kernel's passes number the engine's steps), so
+    that both are as exposed to a noisy machine."""
     per_impact = transcendentals_per_impact(particles)
     operations = int(round(per_impact))
     scene = full_effect_cu_scene(particles)  # the default kernel
@@ -109,7 +112,7 @@ def run(particles: int = 4096, rounds: int = 7) -> dict:
     engine_seconds, kernel_seconds = [], []
     for _ in range(rounds):
         engine_seconds.append(time_engine(scene)[0])
-        kernel_seconds.append(measure_kernel(size, operations, repeats=30))
+        kernel_seconds.append(measure_kernel(size, operations, passes=engine.steps))
     numpy_seconds, _ = time_engine(scene.with_numerics(kernel="numpy"))
     throughput = engine.particle_impacts / min(engine_seconds)
     numpy_throughput = engine.particle_impacts / numpy_seconds
