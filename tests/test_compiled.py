@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from model.effects import EFFECTS
 from model.engine import Engine, compiled
 from model.scene import ParameterError, build_scene
 
@@ -158,7 +159,8 @@ def test_an_effect_that_is_off_has_no_state_for_the_kernel(off):
         assert name not in engine.pop
     for field, name in compiled.POP_ARRAYS:
         assert (getattr(engine.stepper.pop, field) is None) == (name not in engine.pop)
-    assert not any(v.startswith(("weld_", "fracture_", "lamella")) and off in v for v in ds)
+    for name in EFFECTS[off].outputs:  # registry entries may carry a note after the name
+        assert name.split()[0] not in ds
 
 
 def test_auto_chooses_numpy_where_the_kernel_does_not_apply():

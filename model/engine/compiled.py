@@ -66,7 +66,30 @@ ERRORS = {
 }
 
 
+#: Scalars the kernel takes unchanged from the mill and from the (one) species.
+MILL_PARAMS = (
+    "ball_radius",
+    "ball_density",
+    "coating_thickness",
+    "media_hardness",
+    "collision_frequency",
+    "powder_charge",
+    "packing_fraction",
+)
+MATERIAL_PARAMS = (
+    "ductile",
+    "hardness",
+    "strength_coefficient",
+    "hardening_exponent",
+    "saturation_hardness",
+    "voce_strain",
+    "tensile_strength",
+)
+
+
 class _Params(ctypes.Structure):
+    """kernel.c's Params, field for field."""
+
     _fields_ = [
         (name, ctypes.c_int64)
         for name in (
@@ -88,25 +111,13 @@ class _Params(ctypes.Structure):
         for name in (
             "catch_probability",
             "velocity",
-            "ball_radius",
-            "ball_density",
-            "coating_thickness",
-            "media_hardness",
-            "collision_frequency",
-            "powder_charge",
-            "packing_fraction",
+            *MILL_PARAMS,
             "mean_density",
             "max_strain",
             "rate_limit",
             "matching",
             "delta",
-            "ductile",
-            "hardness",
-            "strength_coefficient",
-            "hardening_exponent",
-            "saturation_hardness",
-            "voce_strain",
-            "tensile_strength",
+            *MATERIAL_PARAMS,
             "critical_strain",
             "log_crack_prefactor",
             "crack_exponent",
@@ -347,27 +358,6 @@ class CompiledStepper:
         for name, value in zip(COUNTERS, tally.counters, strict=True):
             if name in engine.counters:
                 engine.counters[name] += value
-
-
-#: Scalars the kernel takes unchanged from the mill and from the (one) species.
-MILL_PARAMS = (
-    "ball_radius",
-    "ball_density",
-    "coating_thickness",
-    "media_hardness",
-    "collision_frequency",
-    "powder_charge",
-    "packing_fraction",
-)
-MATERIAL_PARAMS = (
-    "ductile",
-    "hardness",
-    "strength_coefficient",
-    "hardening_exponent",
-    "saturation_hardness",
-    "voce_strain",
-    "tensile_strength",
-)
 
 
 def _params(engine) -> _Params:

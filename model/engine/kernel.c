@@ -206,12 +206,6 @@ static inline double hardness_law(const Params *P, double strain) /* hardening.c
     return fmin(raw, P->media_hardness);
 }
 
-static inline double strength(const Params *P, double hardness) /* effects.common.strength */
-{
-    return (P->strength_flow && P->ductile >= 0.5) ? fmax(P->tensile_strength, hardness / 3.0)
-                                                   : P->tensile_strength;
-}
-
 /* numpy Generator.integers(n) for 1 <= n < 2^32: Lemire's method on 32-bit draws
  * (numpy/random/src/distributions/distributions.c, buffered_bounded_lemire_uint32). */
 static uint64_t integers(bitgen_t *g, uint64_t n)
