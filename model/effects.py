@@ -138,11 +138,15 @@ EFFECTS: dict[str, Effect] = {
         ),
         Effect(
             "lamellae",
-            "refinement of the layered structure welds build",
+            "refinement of the layered structure welds build, down to interdiffusion",
             "19-21 on layers",
             ("deformation", WELDING),
             (LayerCounting,),
-            tuple(LayerCounting.outputs),
+            (
+                "lamella_thickness",
+                "alloyed_fraction and alloying_time (two or more species)",
+                *LayerCounting.counters,
+            ),
         ),
     )
 }

@@ -184,8 +184,6 @@ def _derive(kind: str, values: dict, path: str, powder_density: float) -> dict:
             values.get("packing_fraction", 0.6),
             values["ball_count"],
             values["ball_radius"],
-            values["vial_diameter"],
-            values["vial_length"],
         )
     }
     share = values.get("impact_share", 1.0)

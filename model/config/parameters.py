@@ -171,6 +171,19 @@ MATERIAL_FIELDS: dict[str, Field] = {
     ),
     "saturation_hardness": _positive("Pa", "saturation hardness of the voce law (H_s)"),
     "voce_strain": _positive("1", "characteristic strain of the voce law (eps_c)"),
+    "cold_worked_hardness": _positive(
+        "Pa", "hall_petch: hardness of the fully cold-worked coarse-grained metal (H_cw)"
+    ),
+    "cold_work_strain": _positive("1", "hall_petch: strain over which dislocations saturate"),
+    "hall_petch_coefficient": Field(
+        "Pa*m^0.5",
+        "hall_petch: k_H of H = ... + k_H d^(-1/2), d the crystallite size",
+        minimum=0.0,
+        exclusive_minimum=False,
+    ),
+    "crystallite_size": _positive("m", "initial crystallite (grain) size of the powder (d0)"),
+    "steady_crystallite_size": _positive("m", "crystallite size milling refines towards (d_ss)"),
+    "refinement_strain": _positive("1", "strain over which crystallites refine (eps_d)"),
     "fracture_strain": _positive("1", "tensile true fracture strain (Eqs. 12-13, eps_f)"),
     "fracture_toughness": _positive("Pa*m^0.5", "fracture toughness, J_Ic = K_Ic^2/E (Eq. 15)"),
     "ductile": Field(None, "ductile (flattens, Eq. 12) or brittle (Eq. 13)", kind=bool),
@@ -234,6 +247,20 @@ PHYSICS_FIELDS: dict[str, Field] = {
         "since_formation",
         "since_fracture",
     ),
+    "fragment_split": _choice(
+        "volume shares of a fracture's two fragments: 'beta' (Beta(2, 2)) or the paper's 'halves'",
+        "beta",
+        "halves",
+    ),
+    "min_crystallites": Field(
+        "1",
+        "fewest steady crystallites across a fragment: the particle-size floor",
+        minimum=0.0,
+        exclusive_minimum=False,
+    ),
+    "interdiffusion_thickness": _positive(
+        "m", "lamella thickness below which the layers count as alloyed (interdiffusion)"
+    ),
 }
 
 SCENE_FIELDS: dict[str, Field] = {
@@ -253,6 +280,9 @@ PHYSICS_DEFAULTS = {
     "compliance": "appendix",
     "fracture_clock": "since_formation",
     "weld_region": "particle",
+    "fragment_split": "beta",
+    "min_crystallites": 5.0,
+    "interdiffusion_thickness": 5e-9,
 }
 
 # README, "Accuracy and cost"

@@ -183,19 +183,29 @@ class Engine:
 
     # --- population events ---------------------------------------------------------------
 
-    def fracture(self, ctx, positions) -> None:
-        """Forging fracture of the caught particles at `positions` into two equal fragments."""
+    def fracture(self, ctx, positions, shares=None) -> None:
+        """Forging fracture of the caught particles at `positions` into two fragments: equal
+        halves (`shares` None), or the first holding `shares` of the volume, the second the
+        rest.  The first keeps the parent's slot, the second is appended."""
         pop = self.pop
         slots = ctx.slots[positions]
         parent = pop.take(slots)
         self.tally["fractures"] += pop.weight * len(slots)
-        _, shape = fractured_shape(radius(parent["volume"]), parent["shape"])
-        pop.volume[slots] = 0.5 * parent["volume"]
+        parent_radius = radius(parent["volume"])
+        _, shape = fractured_shape(parent_radius, parent["shape"], shares)
+        pop.volume[slots] = (0.5 if shares is None else shares) * parent["volume"]
         pop["shape"][slots] = shape
         ctx.fractured[positions] = True
         for process in self.processes:
-            process.split(ctx, slots, parent)
-        pop.duplicate(slots)  # the second fragment, identical to the first
+            process.split(ctx, slots, parent, shares)
+        second = pop.duplicate(slots)  # the second fragment: for halves, identical
+        if shares is None:
+            return
+        rest = 1.0 - shares
+        pop.volume[second] = rest * parent["volume"]
+        pop["shape"][second] = fractured_shape(parent_radius, parent["shape"], rest)[1]
+        for process in self.processes:
+            process.split(ctx, second, parent, rest)
 
     def weld(self, ctx, first, second, encapsulated) -> None:
         """Join the caught particles at positions `first` and `second` pairwise.
@@ -267,6 +277,9 @@ class Engine:
         for name, (var, value, source) in outputs.mill_outputs(self.scene).items():
             attrs = {"units": var.units, "long_name": var.long_name, "source": source}
             data[name] = ((), np.array(value), attrs)
+        for process in self.processes:
+            for name, (var, value) in process.scalars(self, times, out).items():
+                data[name] = ((), np.array(value), {"units": var.units, "long_name": var.long_name})
         steady = outputs.STEADY_STATE
         data["steady_state_time"] = (
             (),

@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from model.physics.geometry import semi_axes
 from model.physics.mills.charge import ball_mass
 from model.physics.mills.speeds import caught_speed_atoms, mean_square_speed_factor, reduced_mass
 from model.processes.base import Var
@@ -16,9 +17,27 @@ SIZE_BINS = len(SIZE_BIN_EDGES) - 1
 
 def core_outputs(engine) -> dict[str, Var]:
     outputs = {
-        "d10": Var(("time",), "m", "volume-weighted 10th percentile particle diameter"),
-        "d50": Var(("time",), "m", "volume-weighted median particle diameter"),
-        "d90": Var(("time",), "m", "volume-weighted 90th percentile particle diameter"),
+        "d10": Var(
+            ("time",),
+            "m",
+            "volume-weighted 10th percentile diameter of the volume-equivalent sphere",
+        ),
+        "d50": Var(
+            ("time",),
+            "m",
+            "volume-weighted median diameter of the volume-equivalent sphere (2 R_p)",
+        ),
+        "d90": Var(
+            ("time",),
+            "m",
+            "volume-weighted 90th percentile diameter of the volume-equivalent sphere",
+        ),
+        "flake_diameter_d50": Var(
+            ("time",),
+            "m",
+            "volume-weighted median flake diameter 2c (laser diffraction, microscopy)",
+        ),
+        "flake_thickness_d50": Var(("time",), "m", "volume-weighted median flake thickness 2b"),
         "hardness_mean": Var(("time",), "Pa", "volume-weighted mean Vickers hardness"),
         "hardness_p10": Var(("time",), "Pa", "volume-weighted 10th percentile hardness"),
         "hardness_p50": Var(("time",), "Pa", "volume-weighted median hardness"),
@@ -28,6 +47,12 @@ def core_outputs(engine) -> dict[str, Var]:
         "mass": Var(("time", "species"), "kg", "powder mass of each species (conserved)"),
         "size_distribution": Var(
             ("time", "size_bin"), "1", "volume fraction of powder in each size bin"
+        ),
+        "size_fraction_below_bins": Var(
+            ("time",), "1", "volume fraction of powder finer than the smallest size bin"
+        ),
+        "size_fraction_above_bins": Var(
+            ("time",), "1", "volume fraction of powder coarser than the largest size bin"
         ),
         "impacts_per_particle": Var(("time",), "1", "expected impacts per particle since t = 0"),
         "impact_interval": Var(("time",), "s", "mean time between impacts of a given particle"),
@@ -111,6 +136,9 @@ def record_core(engine, out, k) -> None:
     out["d10"][k], out["d50"][k], out["d90"][k] = weighted_quantiles(
         diameter, held, [0.1, 0.5, 0.9]
     )
+    minor, major = semi_axes(diameter / 2.0, pop["shape"])
+    out["flake_diameter_d50"][k] = weighted_quantiles(2.0 * major, held, [0.5])[0]
+    out["flake_thickness_d50"][k] = weighted_quantiles(2.0 * minor, held, [0.5])[0]
     hardness = pop["hardness"]
     out["hardness_mean"][k] = weighted_mean(hardness, held)
     out["hardness_p10"][k], out["hardness_p50"][k], out["hardness_p90"][k] = weighted_quantiles(
@@ -119,12 +147,12 @@ def record_core(engine, out, k) -> None:
     out["shape_factor_mean"][k] = weighted_mean(pop["shape"], held)
     out["particles_per_kg"][k] = pop.weight * pop.n / engine.scene.mill.powder_charge
     out["mass"][k] = species_mass(engine)
-    histogram, _ = np.histogram(
-        np.clip(diameter, SIZE_BIN_EDGES[0], SIZE_BIN_EDGES[-1] * (1 - 1e-12)),
-        bins=SIZE_BIN_EDGES,
-        weights=held,
-    )
-    out["size_distribution"][k] = histogram / np.sum(held)
+    # Every particle is counted: those outside the bins in the two overflow fractions.
+    total = np.sum(held)
+    histogram, _ = np.histogram(diameter, bins=SIZE_BIN_EDGES, weights=held)
+    out["size_distribution"][k] = histogram / total
+    out["size_fraction_below_bins"][k] = np.sum(held[diameter < SIZE_BIN_EDGES[0]]) / total
+    out["size_fraction_above_bins"][k] = np.sum(held[diameter > SIZE_BIN_EDGES[-1]]) / total
     out["impacts_per_particle"][k] = engine.impacts_per_particle
     out["impact_interval"][k] = 1.0 / engine.catch_rate(engine.coating_hardness())
     if engine.species > 1:

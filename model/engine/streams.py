@@ -10,7 +10,7 @@ physical scene's hash is mixed in, giving every scene independent streams.
 
 import numpy as np
 
-STREAMS = {"pairing": 1, "impacts": 2, "angles": 3, "speeds": 4}
+STREAMS = {"pairing": 1, "impacts": 2, "angles": 3, "speeds": 4, "fragments": 5}
 
 
 def entropy(scene) -> list[int]:

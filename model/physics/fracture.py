@@ -121,3 +121,15 @@ def forging_fracture(log_q, critical_strain, strain) -> Clamped:
     one_minus_q, below_limit = _one_minus_q(log_q)
     threshold = np.asarray(critical_strain, dtype=float) - 0.5 * np.log(one_minus_q)
     return Clamped(~below_limit & (np.asarray(strain, dtype=float) >= threshold), below_limit)
+
+
+def fragment_share(probability):
+    """The share u of a fractured particle's volume in its first fragment, u ~ Beta(2, 2).
+
+    The inverse of the Beta(2, 2) CDF F(u) = u^2 (3 - 2u) (a depressed cubic):
+    u = 1/2 + cos((arccos(1 - 2p) - 2 pi) / 3).  Fragments are then most often comparable
+    and never both tiny (docs/model.md 6.5); u = 1/2 is the paper's two equal halves.
+    """
+    return 0.5 + np.cos(
+        (np.arccos(1.0 - 2.0 * np.asarray(probability, dtype=float)) - 2.0 * np.pi) / 3.0
+    )

@@ -81,13 +81,15 @@ def welded_shape(radius_1, shape_1, radius_2, shape_2, count=1.0):
     return radius, _as_oblate((b1 + b2) / radius)
 
 
-def fractured_shape(radius, shape_factor):
-    """Shape of each of the two fragments of a forging fracture: (R_p, f_s).
+def fractured_shape(radius, shape_factor, share=None):
+    """Shape of a fragment of a forging fracture holding `share` of the volume: (R_p, f_s).
 
-    Section VII halves the major axis; to conserve volume we halve the volume and keep
-    the minor axis, so c -> c / sqrt(2) and f_s -> sqrt(2) f_s (axes reversed past 1).
+    Section VII halves the major axis; to conserve volume the volume is split and the
+    minor axis kept.  Halves (share None, the paper's two equal fragments): c -> c/sqrt(2)
+    and f_s -> sqrt(2) f_s.  A share u: R_p -> u^(1/3) R_p, c -> u^(1/2) c and
+    f_s -> f_s / u^(1/2) (axes reversed past 1).
     """
-    fragment = radius / np.cbrt(2.0)
+    fragment = radius / np.cbrt(2.0) if share is None else radius * np.cbrt(share)
     b, _ = semi_axes(radius, shape_factor)
     return fragment, _as_oblate(b / fragment)
 

@@ -43,6 +43,53 @@ def voce_hardness(strain, hardness, saturation_hardness, voce_strain):
     return saturation_hardness - (saturation_hardness - hardness) * decay
 
 
+def refined_crystallite_size(strain, crystallite_size, steady_crystallite_size, refinement_strain):
+    """Crystallite size after accumulated strain: 1/d = 1/d_ss - (1/d_ss - 1/d0) e^(-eps/eps_d).
+
+    The boundary density 1/d saturates as the Kocks-Mecking dislocation density does (its
+    square root follows dsqrt(rho)/d eps = (sqrt(rho_s) - sqrt(rho))/eps_d), with the cell
+    size d = K / sqrt(rho) of Holt (docs/model.md 6.3).  d0 is the powder's initial size,
+    d_ss the steady size milling reaches.
+    """
+    decay = np.exp(
+        -np.minimum(np.asarray(strain, dtype=float) / refinement_strain, VOCE_DECAY_LIMIT)
+    )
+    inverse = (
+        1.0 / steady_crystallite_size
+        - (1.0 / steady_crystallite_size - 1.0 / crystallite_size) * decay
+    )
+    return 1.0 / inverse
+
+
+def hall_petch_hardness(
+    strain,
+    hardness,
+    cold_worked_hardness,
+    cold_work_strain,
+    hall_petch_coefficient,
+    crystallite_size,
+    steady_crystallite_size,
+    refinement_strain,
+):
+    """Dislocation hardening that saturates, plus Hall-Petch on the refining crystallites:
+
+        H = H_cw - (H_cw - H0) e^(-eps/eps_rho) + k_H (d^(-1/2) - d0^(-1/2))
+
+    with d from `refined_crystallite_size`.  The plateau is predicted, not given: at d = d_ss,
+    H_ss = H_cw + k_H (d_ss^(-1/2) - d0^(-1/2)) (docs/model.md 6.4).
+    """
+    strain = np.asarray(strain, dtype=float)
+    stored = np.exp(-np.minimum(strain / cold_work_strain, VOCE_DECAY_LIMIT))
+    size = refined_crystallite_size(
+        strain, crystallite_size, steady_crystallite_size, refinement_strain
+    )
+    return (
+        cold_worked_hardness
+        - (cold_worked_hardness - hardness) * stored
+        + hall_petch_coefficient * (1.0 / np.sqrt(size) - 1.0 / np.sqrt(crystallite_size))
+    )
+
+
 def constant_hardness(strain, hardness):
     """No work hardening (ceramics, or to switch hardening off for one species)."""
     shape = np.broadcast_shapes(np.shape(strain), np.shape(hardness))
@@ -66,6 +113,19 @@ HARDNESS_LAWS: dict[str, HardnessLaw] = {
         voce_hardness,
         ("hardness", "saturation_hardness", "voce_strain"),
         "H = Hs - (Hs - H0) exp(-eps/eps_c) (saturating)",
+    ),
+    "hall_petch": HardnessLaw(
+        hall_petch_hardness,
+        (
+            "hardness",
+            "cold_worked_hardness",
+            "cold_work_strain",
+            "hall_petch_coefficient",
+            "crystallite_size",
+            "steady_crystallite_size",
+            "refinement_strain",
+        ),
+        "H = H_cw - (H_cw - H0) exp(-eps/eps_rho) + k_H (d^-1/2 - d0^-1/2), d refining with eps",
     ),
     "constant": HardnessLaw(constant_hardness, ("hardness",), "H = H0 (no work hardening)"),
 }

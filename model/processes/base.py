@@ -25,7 +25,9 @@ Hooks, all optional, called by the engine in process order:
 - `merge(ctx, a, b, into, encapsulated)`
                             state of welded particles: a, b parent snapshots, the
                             composite at slot `into`; `encapsulated` marks A-B-A pairs
-- `split(ctx, slots, parent)` state of the fragments of fractured particles
+- `split(ctx, slots, parent, share)` state of the fragments of fractured particles
+                            (`share`: each fragment's share of the parent's volume,
+                            None for the paper's two equal halves)
 - `record(engine, out, k)`  write output variables at output time index k
 """
 
@@ -77,11 +79,15 @@ class Process:
     def merge(self, ctx, a: dict, b: dict, into, encapsulated) -> None:
         pass
 
-    def split(self, ctx, slots, parent: dict) -> None:
+    def split(self, ctx, slots, parent: dict, share) -> None:
         pass
 
     def record(self, engine, out: dict, k: int) -> None:
         pass
+
+    def scalars(self, engine, times, out: dict) -> dict[str, tuple[Var, float]]:
+        """Per-scene values that summarise the recorded trajectories (no time dimension)."""
+        return {}
 
     def output_vars(self, engine) -> dict[str, Var]:
         """Output variables for this scene (most processes: the class-level `outputs`)."""

@@ -49,6 +49,10 @@ class Deformation(Process):
         "validity_shape_factor_floor": Counter(
             "particle-impacts that flattened a particle to the shape-factor floor (1e-6)", "domain"
         ),
+        "validity_particle_larger_than_ball": Counter(
+            "particle-impacts of particles larger (volume-equivalent diameter) than the balls",
+            "domain",
+        ),
         "validity_particle_thicker_than_coating": Counter(
             "particle-impacts of particles thicker (2b) than the coating; Eq. 4 used their thickness",
             "information",
@@ -96,6 +100,7 @@ class Deformation(Process):
         ctx.values["strain"] = strain.value
         engine.count("validity_approach_reaches_coating", strain.clamped)
         engine.count("validity_particle_thicker_than_coating", thick)
+        engine.count("validity_particle_larger_than_ball", rad > mill.ball_radius)
         engine.count("validity_media_hardness_reached", hardness >= mill.media_hardness)
         rate = strain_rate(strain.value, hit.duration)
         engine.count("validity_dynamic_fracture_regime", rate > self.rate_limit)

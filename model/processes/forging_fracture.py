@@ -8,6 +8,7 @@ from model.physics.fracture import (
     critical_j_integral,
     ductile_critical_strain,
     forging_fracture,
+    fragment_share,
     log_critical_crack_length,
 )
 from model.processes.base import Counter, Process, Var
@@ -36,6 +37,7 @@ class ForgingFracture(Process):
         "fracture_toughness",
         "elastic_modulus",
         "poisson_ratio",
+        "steady_crystallite_size",
     )
     #: J_Ic = K_Ic^2 / E and eps_c (Eqs. 12-13) by species; the compiled kernel reads them too.
     derives = ("critical_j", "critical_strain")
@@ -52,10 +54,19 @@ class ForgingFracture(Process):
             "particle-impacts of particles below their comminution limit (Eq. 16: no forging fracture)",
             "information",
         ),
+        "validity_particle_size_floor": Counter(
+            "fractures refused because a fragment would hold fewer than physics.min_crystallites "
+            "steady crystallites across",
+            "information",
+        ),
     }
 
     def allocate(self, engine):
         engine.pop.allocate("formation_strain", np.zeros(engine.pop.n), "fracture")
+        physics = engine.scene.physics
+        self.floor_crystallites = physics.min_crystallites
+        # Fragment volume shares: the paper's halves, or Beta(2, 2) from their own stream.
+        self.stream = engine.streams["fragments"] if physics.fragment_split == "beta" else None
         props = engine.props
         props["critical_j"] = critical_j_integral(
             props["fracture_toughness"], props["elastic_modulus"]
@@ -83,11 +94,19 @@ class ForgingFracture(Process):
             log_q, ctx.mix("critical_strain"), np.where(ductile, accumulated, strain)
         )
         engine.count("validity_below_comminution_limit", decision.clamped)
-        fractured = np.flatnonzero(decision.value)
+        shares = None
+        if self.stream is not None:  # every particle one draw a step, its fracture or not
+            shares = np.clip(fragment_share(self.stream.random(pop.n)[slots]), 1e-6, 1 - 1e-6)
+        # No fragment smaller than a few of the metal's steady crystallites (docs/model.md 6.2).
+        smaller = 0.5 if shares is None else np.minimum(shares, 1.0 - shares)
+        floor = self.floor_crystallites * ctx.mix("steady_crystallite_size")
+        too_small = 2.0 * ctx.values["radius"] * np.cbrt(smaller) < floor
+        engine.count("validity_particle_size_floor", decision.value & too_small)
+        fractured = np.flatnonzero(decision.value & ~too_small)
         if fractured.size:
-            engine.fracture(ctx, fractured)
+            engine.fracture(ctx, fractured, None if shares is None else shares[fractured])
 
-    def split(self, ctx, slots, parent):
+    def split(self, ctx, slots, parent, share):
         self.engine.pop["formation_strain"][slots] = 0.0
 
     def merge(self, ctx, a, b, into, encapsulated):

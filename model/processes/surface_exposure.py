@@ -52,11 +52,13 @@ class SurfaceExposure(Process):
             pop["exposed_fraction"][into] = 0.0
         pop["surface_area"][into] = surface_area(radius(pop.volume[into]), pop["shape"][into]).value
 
-    def split(self, ctx, slots, parent):
-        """Each fragment keeps half the parent's oxide; the crack faces are bare metal."""
+    def split(self, ctx, slots, parent, share):
+        """Each fragment keeps its share of the parent's oxide (half, for the paper's equal
+        halves); the crack faces are bare metal."""
         pop = self.engine.pop
         area = surface_area(radius(pop.volume[slots]), pop["shape"][slots]).value
-        oxide = 0.5 * (1.0 - parent["exposed_fraction"]) * parent["surface_area"]
+        kept = 0.5 if share is None else share
+        oxide = kept * (1.0 - parent["exposed_fraction"]) * parent["surface_area"]
         pop["exposed_fraction"][slots] = np.clip(1.0 - oxide / area, 0.0, 1.0)
         pop["surface_area"][slots] = area
         if self.mode == "since_formation":

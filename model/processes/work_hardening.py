@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from model.physics.hardening import capped_hardness
+from model.physics.hardening import capped_hardness, refined_crystallite_size
 from model.processes.base import Process, Var
 
 
@@ -17,7 +17,13 @@ class WorkHardening(Process):
     state = ("species_strain",)
     reads = ("strain", "composition", "volume")
     writes = ("hardness",)
-    properties = ("hardness",)  # a species' own where it holds no powder (record)
+    #: a species' own hardness where it holds no powder (record); its crystallites' law
+    properties = (
+        "hardness",
+        "crystallite_size",
+        "steady_crystallite_size",
+        "refinement_strain",
+    )
 
     def allocate(self, engine):
         engine.pop.allocate("species_strain", np.zeros((engine.pop.n, engine.species)), "hardening")
@@ -61,25 +67,51 @@ class WorkHardening(Process):
         composition = pop["composition"][into] if "composition" in pop else None
         pop["hardness"][into] = self.particle_hardness(strain, composition)
 
+    def species_crystallites(self, strain) -> np.ndarray:
+        """Crystallite size of each species at `strain` (docs/model.md 6.3)."""
+        props = self.engine.props
+        return refined_crystallite_size(
+            strain,
+            props["crystallite_size"],
+            props["steady_crystallite_size"],
+            props["refinement_strain"],
+        )
+
     def output_vars(self, engine):
+        variables = {
+            "crystallite_size": Var(
+                ("time",),
+                "m",
+                "volume-weighted mean crystallite size (compare XRD line broadening)",
+            )
+        }
         if engine.species < 2:
-            return {}
+            return variables
         return {
+            **variables,
             "species_hardness_mean": Var(
                 ("time", "species"), "Pa", "volume-weighted mean hardness of each species"
-            )
+            ),
+            "species_crystallite_size": Var(
+                ("time", "species"), "m", "volume-weighted mean crystallite size of each species"
+            ),
         }
 
     def record(self, engine, out, k):
+        pop = engine.pop
+        held = pop.held_volume()[:, None]
+        if "composition" in pop:
+            held = held * pop["composition"]
+        strain = pop["species_strain"]
+        crystallites = self.species_crystallites(strain)
+        out["crystallite_size"][k] = np.sum(held * crystallites) / np.sum(held)
         if engine.species < 2:
             return
-        pop = engine.pop
-        held = pop.held_volume()[:, None] * pop["composition"]
-        hardness = self.species_hardness(pop["species_strain"])
         total = np.sum(held, axis=0)
-        out["species_hardness_mean"][k] = np.divide(
-            np.sum(held * hardness, axis=0),
-            total,
-            out=engine.props["hardness"].copy(),
-            where=total > 0,
-        )
+        for name, values, empty in (
+            ("species_hardness_mean", self.species_hardness(strain), engine.props["hardness"]),
+            ("species_crystallite_size", crystallites, engine.props["crystallite_size"]),
+        ):
+            out[name][k] = np.divide(
+                np.sum(held * values, axis=0), total, out=empty.copy(), where=total > 0
+            )

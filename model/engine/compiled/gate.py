@@ -30,7 +30,7 @@ EFFECTS = {
     "hardening": True,
     "welding": True,
     "fracture": True,
-    "lamellae": True,
+    "lamellae": False,  # kernel.c counts layers but not their interdiffusion floor
     "encapsulation": False,
     "reoxidation": False,
     "dispersoids": False,
@@ -39,7 +39,7 @@ EFFECTS = {
 
 #: Hardness laws (model.physics.hardening.HARDNESS_LAWS): True where kernel.c implements
 #: them; kernel.c's LAW_<NAME> codes follow this order.
-HARDNESS_LAWS = {"ludwik": True, "voce": True, "constant": True}
+HARDNESS_LAWS = {"ludwik": True, "voce": True, "constant": True, "hall_petch": False}
 
 #: The choices of [scene.physics], each value True where kernel.c implements it.  Its
 #: EXPOSURE_<VALUE> codes follow the order of `exposure`.
@@ -54,7 +54,7 @@ READINGS = {
 #: Every other setting of a scene, as group.field: True where the compiled path takes its
 #: value (a field of kernel.c's Params, or set up in Python as for numpy); otherwise the one
 #: effect that reads it, an effect kernel.c does not implement, so that the setting cannot
-#: matter to a scene kernel.c runs.
+#: matter to a scene kernel.c runs; or a test of the scene, true where kernel.c can run it.
 SETTINGS = {
     **{
         f"mill.{name}": True
@@ -111,6 +111,12 @@ SETTINGS = {
             "hardening_exponent",
             "saturation_hardness",
             "voce_strain",
+            "cold_worked_hardness",
+            "cold_work_strain",
+            "hall_petch_coefficient",
+            "crystallite_size",
+            "steady_crystallite_size",
+            "refinement_strain",
             "fracture_strain",
             "fracture_toughness",
             "ductile",
@@ -122,6 +128,11 @@ SETTINGS = {
     "physics.dynamic_strain_rate_limit": True,
     "physics.encapsulation_hardness_ratio": "encapsulation",
     "physics.oxide_coverage_time": "reoxidation",
+    "physics.interdiffusion_thickness": "lamellae",
+    # kernel.c has no particle-size floor: it runs a scene only where the floor cannot act
+    "physics.min_crystallites": lambda scene: (
+        scene.physics.min_crystallites == 0 or not scene.has("fracture")
+    ),
     "numerics.particles": True,
     "numerics.catch_probability": True,
     "numerics.kernel": True,
@@ -163,7 +174,10 @@ def unsupported(scene) -> str | None:
             taken = SETTINGS.get(f"{group}.{name}")
             if taken is None:
                 return f"it does not know {group}.{name}"
-            if taken is not True and scene.has(taken):
+            if callable(taken):
+                if not taken(scene):
+                    return f"it does not take {group}.{name} = {values[name]!r}"
+            elif taken is not True and scene.has(taken):
                 return f"it does not take {group}.{name}"
     return None
 

@@ -33,29 +33,16 @@ def vial_volume(vial_diameter, vial_length):
     return math.pi * vial_diameter**2 / 4.0 * vial_length
 
 
-def vial_area(vial_diameter, vial_length):
-    """Inner surface of a closed cylindrical vial: wall and both ends."""
-    return math.pi * vial_diameter * vial_length + math.pi * vial_diameter**2 / 2.0
+def coating_thickness(powder_charge, powder_density, packing_fraction, ball_count, ball_radius):
+    """h0: the bulk powder spread evenly over the balls, h0 = M / (rho phi N 4 pi R^2).
 
-
-def coating_thickness(
-    powder_charge,
-    powder_density,
-    packing_fraction,
-    ball_count,
-    ball_radius,
-    vial_diameter,
-    vial_length,
-):
-    """h0: the bulk powder spread evenly over the balls and the vial (the sweeping picture).
-
-    h0 = M / (rho phi (N 4 pi R^2 + A_vial)).  The paper's Section II takes h0 "on the order
-    of 100 um", consistent with its sweeping mechanism, in which the balls and the container
-    collect the powder between collisions; the rule that spreads it evenly is ours.
+    The paper's composite ball (Section II, Fig. 3): a ball and the powder coating it.  The
+    paper takes h0 "on the order of 100 um", consistent with its sweeping mechanism, in which
+    the balls collect the powder between collisions; spreading all of it evenly is our rule
+    (docs/model.md 5.1).
     """
     bulk = powder_charge / (powder_density * packing_fraction)
-    area = ball_count * 4.0 * math.pi * ball_radius**2 + vial_area(vial_diameter, vial_length)
-    return bulk / area
+    return bulk / (ball_count * 4.0 * math.pi * ball_radius**2)
 
 
 def ball_fill(ball_count, ball_radius, vial_diameter, vial_length):
