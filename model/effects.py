@@ -16,6 +16,7 @@ from model.processes.dispersoid_share import DispersoidShare
 from model.processes.forging_fracture import ForgingFracture
 from model.processes.impact_angles import ImpactAngles
 from model.processes.layer_counting import LayerCounting
+from model.processes.process_control_agent import ProcessControlAgent
 from model.processes.reoxidation import Reoxidation
 from model.processes.surface_exposure import SurfaceExposure
 from model.processes.work_hardening import WorkHardening
@@ -27,6 +28,7 @@ PROCESS_ORDER: tuple[type[Process], ...] = (
     WorkHardening,
     SurfaceExposure,
     Reoxidation,
+    ProcessControlAgent,
     ForgingFracture,
     DispersoidShare,
     ColdWelding,
@@ -55,6 +57,12 @@ def _needs_air(scene):
         if scene.atmosphere == "air"
         else "needs atmosphere = 'air' (reoxidation happens in air)"
     )
+
+
+def _needs_agent(scene):
+    if scene.pca is not None:
+        return None
+    return "needs a [scene.pca] table naming the agent and its amount"
 
 
 def _needs_dispersoid(scene):
@@ -118,6 +126,16 @@ EFFECTS: dict[str, Effect] = {
             tuple(Reoxidation.counters),
             _needs_air,
             "atmosphere = 'air'",
+        ),
+        Effect(
+            "pca",
+            "a process control agent: a surfactant film over the powder that hinders welding",
+            "5 (bared metal)",
+            ("deformation", WELDING),
+            (ProcessControlAgent,),
+            ("pca_coverage", "pca_remaining", *ProcessControlAgent.counters),
+            _needs_agent,
+            "a [scene.pca] table",
         ),
         Effect(
             "dispersoids",

@@ -152,6 +152,22 @@ DERIVED_MILL_FIELDS = (
     "impact_angle",
 )
 
+#: A process control agent (effect `pca`, [scene.pca]; presets in presets/agents.toml).
+AGENT_FIELDS: dict[str, Field] = {
+    "molar_mass": _positive("kg/mol", "molar mass of the agent"),
+    "footprint": _positive("m^2", "area one adsorbed molecule covers in a monolayer"),
+    "adsorbed_fraction": _fraction("share of the agent that adsorbs on the powder"),
+    "efficiency": _fraction("share of the bared metal a full film keeps from welding"),
+    "consumption": _fraction("share of the film spread over new surface that is lost", 0.0, False),
+}
+PCA_FIELDS: dict[str, Field] = {
+    "agent": Field(
+        None, "process control agent preset (model/config/presets/agents.toml)", kind=str
+    ),
+    "amount": _fraction("mass of agent over the mass of powder ('2 wt%')", 0.0, False),
+    **AGENT_FIELDS,
+}
+
 BALL_FIELDS: dict[str, Field] = {
     "density": _positive("kg/m^3", "density of the balls"),
     "hardness": _positive("Pa", "Vickers hardness of the balls"),

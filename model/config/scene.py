@@ -25,6 +25,7 @@ from model.config.parameters import (
     SPECIES_FIELDS,
     Field,
 )
+from model.config.pca import resolve_pca
 from model.config.values import as_table, convert_value, reject_unknown
 from model.effects import check_effects
 from model.engine.compiled.gate import unsupported
@@ -91,6 +92,8 @@ class Scene:
     label: str = field(default="", compare=False)
     #: Mill fields the kinematics derived (model.config.mill); the rest were given.
     derived: tuple[str, ...] = field(default=(), compare=False)
+    #: The process control agent of effect `pca` ([scene.pca]), None without one.
+    pca: Params | None = None
 
     @property
     def species(self) -> tuple[str, ...]:
@@ -111,6 +114,7 @@ class Scene:
                 "powder": [dict(s) for s in self.powder],
                 "numerics": dict(self.numerics),
                 "physics": dict(self.physics),
+                **({"pca": dict(self.pca)} if self.pca is not None else {}),
                 "random": {
                     "seed": self.seed,
                     "replicate": self.replicate,
@@ -243,7 +247,9 @@ def build_scene(
 ) -> Scene:
     """Resolve a scene specification (campaign `[scene]` shape) into a checked `Scene`."""
     spec = as_table(spec, path)
-    reject_unknown(spec, (*SCENE_FIELDS, "effects", "mill", "powder", "numerics", "physics"), path)
+    reject_unknown(
+        spec, (*SCENE_FIELDS, "effects", "mill", "powder", "numerics", "physics", "pca"), path
+    )
     if "milling_time" not in spec:
         raise ParameterError(f"{path}.milling_time", "missing")
     milling_time = convert_value(
@@ -291,6 +297,9 @@ def build_scene(
         common_random_numbers=common_random_numbers,
         label=label,
         derived=mill.derived,
+        pca=None
+        if (agent := resolve_pca(spec.get("pca"), f"{path}.pca")) is None
+        else Params(agent),
     )
     for species in scene.powder:
         if species.hardness >= scene.mill.media_hardness:
@@ -304,6 +313,8 @@ def build_scene(
             f"must be at least the number of species ({len(scene.powder)})",
         )
     scene = _replace(scene, effects=check_effects(scene, f"{path}.effects"))
+    if scene.pca is not None and not scene.has("pca"):
+        raise ParameterError(f"{path}.pca", "an agent is given but effect 'pca' is not switched on")
     if scene.numerics.kernel == "compiled":
         if reason := unsupported(scene):
             raise ParameterError(

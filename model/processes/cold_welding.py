@@ -40,6 +40,7 @@ class ColdWelding(Process):
         "coating_hardness",
         "approach_factor",
         "speed_factor",
+        "pca_cover",
         "tan_theta",
         "dispersoid_fraction",
     )
@@ -86,6 +87,8 @@ class ColdWelding(Process):
         rad = ctx.values["radius"][: 2 * pairs]
         major = rad / np.cbrt(pop["shape"][both])  # c = R_p f^(-1/3), Eq. 18
         exposed = pop["exposed_fraction"][both]
+        if "pca_cover" in ctx.values:  # a process control agent's film over the bared metal
+            exposed = exposed * (1.0 - ctx.values["pca_cover"])
         sigma = self._members(strength(ctx, pop["hardness"][ctx.slots], is_ductile(ctx)), pairs)
         delta = self._members(
             self.compliance_factor

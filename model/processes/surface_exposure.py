@@ -17,7 +17,7 @@ from model.processes.common import radius
 class SurfaceExposure(Process):
     state = ("surface_area", "exposed_fraction")
     reads = ("volume", "shape", "radius")
-    writes = ("exposure_before",)
+    writes = ("exposure_before", "surface_growth")
 
     def allocate(self, engine):
         pop = engine.pop
@@ -37,6 +37,7 @@ class SurfaceExposure(Process):
         pop["exposed_fraction"][slots] = np.clip(
             1.0 - (1.0 - carried) * pop["surface_area"][slots] / area, 0.0, 1.0
         )
+        ctx.values["surface_growth"] = area - pop["surface_area"][slots]  # new surface (pca)
         pop["surface_area"][slots] = area
 
     def merge(self, ctx, a, b, into, encapsulated):

@@ -14,6 +14,7 @@ from model.physics.fracture import (
     ductile_critical_strain,
     forging_fracture,
     fracture_approach_ratio,
+    fragment_share,
     hoop_strain,
     log_critical_crack_length,
     log_j_integral,
@@ -198,3 +199,22 @@ def test_forging_fracture_agrees_with_the_approach_form_through_eq_4():
     assert threshold == pytest.approx(0.916291, rel=1e-6)
     assert forging_fracture(log_q, eps_c, threshold * (1 + 1e-9)).value
     assert not forging_fracture(log_q, eps_c, threshold * (1 - 1e-9)).value
+
+
+# --- fragment shares (docs/model.md 6.5) -------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("u", "cdf"),
+    # the Beta(2, 2) CDF u^2 (3 - 2u) by hand: 0.25 -> 0.15625, 0.5 -> 0.5, 0.9 -> 0.972
+    [(0.25, 0.15625), (0.5, 0.5), (0.9, 0.972), (0.0, 0.0), (1.0, 1.0)],
+)
+def test_fragment_share_inverts_the_beta_2_2_distribution(u, cdf):
+    assert fragment_share(cdf) == pytest.approx(u, abs=1e-12)
+
+
+def test_fragment_shares_have_the_beta_2_2_mean_and_variance():
+    # Beta(a, a): mean 1/2, variance 1 / (4 (2a + 1)) = 1/20 at a = 2
+    shares = fragment_share((np.arange(100000) + 0.5) / 100000)
+    assert shares.mean() == pytest.approx(0.5, abs=1e-6)
+    assert shares.var() == pytest.approx(0.05, rel=1e-3)

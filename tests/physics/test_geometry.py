@@ -209,3 +209,19 @@ def test_surface_area_vectorised():
         result.value[:2], [4 * np.pi, 4 * area_by_artanh(1.0, 0.5)], rtol=1e-12
     )
     np.testing.assert_array_equal(result.clamped, [False, False, True])
+
+
+def test_a_fragment_of_a_share_keeps_the_minor_axis_and_its_volume():
+    # a share u: R -> u^(1/3) R and f -> f / u^(1/2) (b kept): u = 0.2, f = 0.1
+    radius, shape = fractured_shape(1.0, 0.1, 0.2)
+    assert radius == pytest.approx(0.2 ** (1 / 3))
+    assert shape == pytest.approx(0.1 / 0.2**0.5)
+    b_before, _ = semi_axes(1.0, 0.1)
+    b_after, _ = semi_axes(radius, shape)
+    assert b_after == pytest.approx(b_before)
+
+
+def test_the_two_shares_of_a_fracture_hold_the_parents_volume():
+    first, _ = fractured_shape(2.0, 0.3, 0.35)
+    second, _ = fractured_shape(2.0, 0.3, 0.65)
+    assert first**3 + second**3 == pytest.approx(2.0**3)

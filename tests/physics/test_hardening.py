@@ -10,7 +10,9 @@ from model.physics.hardening import (
     capped_hardness,
     constant_hardness,
     flow_stress,
+    hall_petch_hardness,
     ludwik_hardness,
+    refined_crystallite_size,
     voce_hardness,
 )
 
@@ -69,7 +71,7 @@ def test_constant_hardness_broadcasts_over_hardness():
 
 
 def test_registry_names_and_parameters_match_the_functions():
-    assert set(HARDNESS_LAWS) == {"ludwik", "voce", "constant"}
+    assert set(HARDNESS_LAWS) == {"ludwik", "voce", "constant", "hall_petch"}
     for law in HARDNESS_LAWS.values():
         names = list(inspect.signature(law.function).parameters)
         assert names[0] == "strain" and tuple(names[1:]) == law.parameters
@@ -102,3 +104,52 @@ def test_capped_hardness_of_powder_harder_than_the_media():
 def test_capped_hardness_unknown_law():
     with pytest.raises(KeyError):
         capped_hardness("hollomon", 1.0, MEDIA, **CU)
+
+
+# --- crystallite refinement and Hall-Petch (docs/model.md 6.3-6.4) ----------------------------
+
+D0, DSS, EPS_D = 10e-6, 27.5e-9, 8.0
+CU_HP = {
+    "hardness": 0.49e9,
+    "cold_worked_hardness": 1.1e9,
+    "cold_work_strain": 1.0,
+    "hall_petch_coefficient": 85.8e3,
+    "crystallite_size": D0,
+    "steady_crystallite_size": DSS,
+    "refinement_strain": EPS_D,
+}
+
+
+def test_crystallites_start_at_d0_and_end_at_the_steady_size():
+    sizes = refined_crystallite_size(np.array([0.0, 1e4]), D0, DSS, EPS_D)
+    np.testing.assert_allclose(sizes, [D0, DSS], rtol=1e-12)
+
+
+def test_boundary_density_relaxes_exponentially_by_hand():
+    # at eps = eps_d: 1/d = 1/27.5e-9 - (1/27.5e-9 - 1/10e-6) / e
+    #               = 3.63636e7 - (3.63636e7 - 1e5) x 0.367879 = 2.30229e7 -> d = 43.435 nm
+    assert refined_crystallite_size(EPS_D, D0, DSS, EPS_D) == pytest.approx(43.435e-9, rel=1e-4)
+
+
+def test_refinement_is_monotone_in_strain():
+    sizes = refined_crystallite_size(np.linspace(0, 100, 201), D0, DSS, EPS_D)
+    assert np.all(np.diff(sizes) < 0)
+
+
+def test_hall_petch_predicts_the_copper_plateau():
+    # H_ss = 1.1 GPa + 85.8e3 (1/sqrt(27.5e-9) - 1/sqrt(10e-6)) = 1.1e9 + 85.8e3 x 5714.0
+    #      = 1.59026 GPa: the 1.59 GPa plateau of milled Cu the coefficient was chosen for
+    assert hall_petch_hardness(1e4, **CU_HP) == pytest.approx(1.59026e9, rel=1e-4)
+
+
+def test_hall_petch_starts_at_the_annealed_hardness_and_rises():
+    values = hall_petch_hardness(np.array([0.0, 0.5, 5.0, 50.0]), **CU_HP)
+    assert values[0] == pytest.approx(0.49e9)
+    assert np.all(np.diff(values) > 0)
+
+
+def test_hall_petch_without_refinement_is_the_dislocation_voce():
+    # d0 = d_ss: no Hall-Petch term; H_cw - (H_cw - H0) e^-1 at eps = eps_rho
+    flat = {**CU_HP, "steady_crystallite_size": D0}
+    expected = 1.1e9 - (1.1e9 - 0.49e9) * np.exp(-1.0)
+    assert hall_petch_hardness(1.0, **flat) == pytest.approx(expected, rel=1e-12)

@@ -45,6 +45,7 @@ def scene(
     numerics=None,
     physics=None,
     base_mill=TABLE_A1_MILL,
+    pca=None,
 ):
     """A scene of the given species (default one of Cu, 25 um) milled for `time`, in the
     Table A1 mill unless `base_mill` says otherwise ({}: the preset's own kinematics)."""
@@ -59,6 +60,8 @@ def scene(
     }
     if interval is not None:
         spec["output_interval"] = interval
+    if pca is not None:
+        spec["pca"] = dict(pca)
     return build_scene(spec, seed=seed)
 
 

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 
-from model.config.parameters import BALL_FIELDS, MILL_FIELDS, SPECIES_FIELDS, Field
+from model.config.parameters import AGENT_FIELDS, BALL_FIELDS, MILL_FIELDS, SPECIES_FIELDS, Field
 from model.config.quantities import to_si
 
 _HERE = Path(__file__).parent
@@ -37,6 +37,7 @@ def _load(filename: str) -> dict[str, dict[str, PresetValue]]:
         "mills.toml": MILL_FIELDS,
         "materials.toml": SPECIES_FIELDS,
         "balls.toml": BALL_FIELDS,
+        "agents.toml": AGENT_FIELDS,
     }[filename]
     with open(_HERE / filename, "rb") as handle:
         data = tomllib.load(handle)
@@ -60,3 +61,7 @@ def mills() -> dict[str, dict[str, PresetValue]]:
 
 def balls() -> dict[str, dict[str, PresetValue]]:
     return _load("balls.toml")
+
+
+def agents() -> dict[str, dict[str, PresetValue]]:
+    return _load("agents.toml")

@@ -35,6 +35,7 @@ EFFECTS = {
     "reoxidation": False,
     "dispersoids": False,
     "impact_angle": False,
+    "pca": False,
 }
 
 #: Hardness laws (model.physics.hardening.HARDNESS_LAWS): True where kernel.c implements
