@@ -268,6 +268,12 @@ PHYSICS_FIELDS: dict[str, Field] = {
         "beta",
         "halves",
     ),
+    "trapping": _choice(
+        "chance that a collision traps a particle: 'uniform' or growing with its "
+        "'cross_section' (r0 + c)^2",
+        "uniform",
+        "cross_section",
+    ),
     "min_crystallites": Field(
         "1",
         "fewest steady crystallites across a fragment: the particle-size floor",
@@ -297,6 +303,7 @@ PHYSICS_DEFAULTS = {
     "fracture_clock": "since_formation",
     "weld_region": "particle",
     "fragment_split": "beta",
+    "trapping": "uniform",
     "min_crystallites": 5.0,
     "interdiffusion_thickness": 5e-9,
 }

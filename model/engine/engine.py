@@ -34,7 +34,7 @@ from model.engine.compiled.stepper import CompiledStepper, failure, library
 from model.engine.context import StepContext
 from model.engine.population import Population, mix
 from model.engine.streams import make_streams
-from model.physics.contact import centre_approach
+from model.physics.contact import centre_approach, deformed_zone_radius, trapping_weights
 from model.physics.geometry import fractured_shape, welded_shape
 from model.processes.base import Var
 from model.processes.common import radius
@@ -63,6 +63,7 @@ class Engine:
         self.processes = [cls(self) for cls in process_classes(scene.effects)]
         # Without welds or fractures the population never changes: no pairing, no rescaling.
         self.pairing = any(EFFECTS[name].changes_population for name in scene.effects)
+        self.trapping = scene.physics.trapping == "cross_section"
         for process in self.processes:
             self.counters.update({name: 0 for name in process.counter_vars(self)})
         self.impacts_per_particle = 0.0
@@ -136,31 +137,41 @@ class Engine:
         p_max = self.scene.numerics.catch_probability
         while True:
             coating = self.coating_hardness()
-            rate = self.catch_rate(coating)
+            weights = self._trapping_weights(coating) if self.trapping else None
+            # the most exposed particle's chance stays within catch_probability
+            rate = self.catch_rate(coating) * (1.0 if weights is None else weights.max())
             remaining = t_end - t
             arrive = rate * remaining <= p_max * (1.0 + ARRIVAL_TOLERANCE)
             dt, p = (remaining, rate * remaining) if arrive else (p_max / rate, p_max)
-            self._step(t, p, coating)
+            if weights is not None:  # p: the powder's chance per step, w p each particle's
+                p /= weights.max()
+            self._step(t, p, coating, weights)
             self.impacts_per_particle += p
             if arrive:
                 return
             t += dt
 
-    def _step(self, t, p, coating_hardness):
+    def _step(self, t, p, coating_hardness, weights=None):
         n = self.pop.n
         draw = self.streams["impacts"].random(n)
         if self.pairing:
             index = np.arange(n)
             partner = (int(self.streams["pairing"].integers(n)) - index) % n
-            firsts = np.flatnonzero((index < partner) & (draw < p))
-            singles = np.flatnonzero((index == partner) & (draw < p))
+            if weights is not None:  # a pair is trapped together, at its members' mean chance
+                p = p * 0.5 * (weights + weights[partner])
+            caught = draw < p
+            firsts = np.flatnonzero((index < partner) & caught)
+            singles = np.flatnonzero((index == partner) & caught)
             slots = np.concatenate((firsts, partner[firsts], singles))
             key = np.concatenate((firsts, firsts, singles))  # pair members share their draws
             pairs = len(firsts)
         else:
+            if weights is not None:
+                p = p * weights
             slots = key = np.flatnonzero(draw < p)
             pairs = 0
-        ctx = StepContext(self, t, slots, pairs, key, draw[key] / p, coating_hardness)
+        p_caught = p[key] if np.ndim(p) else p
+        ctx = StepContext(self, t, slots, pairs, key, draw[key] / p_caught, coating_hardness)
         self.tally["impacts"] += self.pop.weight * len(slots)
         self.steps += 1
         self.particle_impacts += len(slots)
@@ -171,6 +182,16 @@ class Engine:
             self._freed = []
         if self.pairing:
             self.pop.rescale(self.target, self._size_order)
+
+    def _trapping_weights(self, coating_hardness) -> np.ndarray:
+        """physics.trapping = 'cross_section': each particle's chance of being trapped
+        relative to the powder's (model.physics.contact.trapping_weights)."""
+        mill, pop = self.scene.mill, self.pop
+        alpha0 = centre_approach(
+            mill.impact_velocity, mill.ball_radius, mill.ball_density, coating_hardness
+        )
+        major = radius(pop.volume) / np.cbrt(pop["shape"])
+        return trapping_weights(major, pop.volume, deformed_zone_radius(alpha0, mill.ball_radius))
 
     def _size_order(self) -> np.ndarray:
         """Particles sorted by main species, then volume: neighbours to merge pairwise."""

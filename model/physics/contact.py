@@ -36,6 +36,20 @@ def deformed_zone_radius(alpha0, ball_radius):
     return np.sqrt(ball_radius * alpha0)
 
 
+def trapping_weights(major_radius, volume, zone_radius):
+    """Each particle's chance of being trapped in a collision, relative to the powder's:
+
+        w = (1 + c / r0)^2 / <(1 + c / r0)^2>_V
+
+    A particle is pinched if any of it lies inside the deformed zone of radius r0, so its
+    centre must fall within r0 + c of the collision axis (c its major semi-axis): its
+    chance grows with the area pi (r0 + c)^2.  Dividing by the volume-weighted mean keeps
+    the powder's catch rate lambda (docs/model.md 6.5).
+    """
+    area = np.square(1.0 + np.asarray(major_radius, dtype=float) / zone_radius)
+    return area * (np.sum(volume) / np.sum(area * volume))
+
+
 def contact_radius(alpha0, ball_radius):
     """Plastic contact radius of Table A1, a = (R* alpha0)^(1/2) with R* = R/2 (m)."""
     return np.sqrt(0.5 * ball_radius * alpha0)

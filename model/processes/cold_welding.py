@@ -66,6 +66,12 @@ class ColdWelding(Process):
             variables["weld_probability"] = Var(
                 ("time",), "1", "fraction of particle-impacts that end in an A-A weld"
             )
+            variables["weld_probability_per_collision"] = Var(
+                ("time",),
+                "1",
+                "fraction of the collisions a particle takes part in, gentle ones included, "
+                "that end in an A-A weld (weld_probability times mill.impact_share)",
+            )
         if self.aba:
             variables["encapsulation_rate"] = Var(
                 ("time",), "s-1 kg-1", "A-B-A encapsulations per second per kilogram of powder"
@@ -213,6 +219,11 @@ class ColdWelding(Process):
             out["weld_rate"][k] = engine.tally["welds"] * per_kg_s
             out["weld_probability"][k] = (
                 2.0 * engine.tally["welds"] / impacts if impacts > 0 else 0.0
+            )
+            # only the share impact_share of collisions is energetic enough to simulate; the
+            # gentle rest trap particles too, but neither weld nor deform them
+            out["weld_probability_per_collision"][k] = (
+                out["weld_probability"][k] * engine.scene.mill.impact_share
             )
         if self.aba:
             out["encapsulation_rate"][k] = engine.tally["encapsulations"] * per_kg_s

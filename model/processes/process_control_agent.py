@@ -3,7 +3,6 @@
 import numpy as np
 
 from model.processes.base import Counter, Process, Var
-from model.processes.common import radius
 
 AVOGADRO = 6.02214076e23  # 1/mol
 
@@ -16,12 +15,14 @@ class ProcessControlAgent(Process):
     spreads (liquids wet, fatty acids smear from particle to ball to particle), so it
     covers the share theta = min(1, A / S) of the powder's whole surface S.  The metal an
     impact bares is covered in proportion: the weld criterion sees x (1 - efficiency
-    theta) (Section V's bared metal, Eq. 5).  New surface dilutes the film, a share
-    `consumption` of the film spread over it is lost (decomposed, worked into the powder),
-    and every weld buries the film on the faces it joins.
+    theta) (Section V's bared metal, Eq. 5).  New surface dilutes the film, and a share
+    `consumption` of the film spread over it is lost: it decomposes on the fresh metal and
+    is worked into the powder.  A weld does not bury the film for good: a weld bonds only
+    where bared metal meets, and the film on the rest of the faces is exposed again when
+    the particle is next flattened or fractured (docs/model.md 6.1).
     """
 
-    reads = ("surface_area", "surface_growth", "volume", "shape")
+    reads = ("surface_area", "surface_growth")
     writes = ("pca_cover",)
     outputs = {
         "pca_coverage": Var(
@@ -56,14 +57,6 @@ class ProcessControlAgent(Process):
         self.engine.count("validity_pca_spread_thin", np.full(len(ctx.slots), self.cover < 1.0))
         grown = pop.weight * float(np.sum(np.maximum(ctx.values["surface_growth"], 0.0)))
         self.film = max(0.0, self.film - self.consumption * self.cover * grown)
-
-    def merge(self, ctx, a, b, into, encapsulated):
-        """A weld buries the film on both faces it joins: 2 pi c^2 of the smaller particle."""
-        volume = np.minimum(a["volume"], b["volume"])
-        shape = np.where(a["volume"] <= b["volume"], a["shape"], b["shape"])
-        major = radius(volume) / np.cbrt(shape)
-        buried = self.engine.pop.weight * float(np.sum(2.0 * np.pi * major**2))
-        self.film = max(0.0, self.film - self.cover * buried)
 
     def record(self, engine, out, k):
         out["pca_coverage"][k] = self._coverage()

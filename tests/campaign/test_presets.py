@@ -62,6 +62,7 @@ def test_every_mill_calibration_names_what_it_was_calibrated_to():
     assert {(name, key) for name, key, _ in calibrations} == {
         ("attritor", "fluctuation_ratio"),
         ("attritor", "impact_share"),
+        ("spex-8000", "impact_share"),
     }
     for _, _, entry in calibrations:
         assert len(entry["source"]) > 40  # says what figure it reproduces
@@ -129,4 +130,4 @@ def test_loader_keeps_kind_and_source_and_passes_text_and_booleans():
     assert cu["voce_strain"].kind == "calibration"
     assert cu["density"].source == raw("materials.toml")["Cu"]["density"]["source"]
     assert cu["ductile"].value is True and presets.materials()["Y2O3"]["ductile"].value is False
-    assert cu["hardness_law"].value == "voce"
+    assert cu["hardness_law"].value == "hall_petch"

@@ -8,6 +8,7 @@ from support.campaigns import BASE, VELOCITY_BY_RADIUS, make_campaign
 from support.scenes import species
 
 from model import MODEL_VERSION
+from model.engine.engine import choose_kernel
 from sweep import execute, store
 from sweep.combine import final, open_campaign
 from sweep.index import read_index
@@ -152,9 +153,11 @@ def test_factorial_campaign_has_one_dimension_per_axis_then_replicate(factorial)
     assert ds["replicate"].values.tolist() == [0, 1]
     assert ds["scene_id"].dims == ("impact_velocity", "strength", "replicate")
     assert set(ds["scene_id"].values.ravel()) == {entry.id for entry in campaign.scenes}
-    # which kernel ran each scene: one Cu species, so the compiled one (model.engine.compiled)
+    # which kernel ran each scene, as the gate chose it (model.engine.compiled.gate)
     assert ds["kernel"].dims == ds["scene_id"].dims
-    assert set(ds["kernel"].values.ravel()) == {"compiled"}
+    for entry in campaign.scenes:
+        where = ds["scene_id"] == entry.id
+        assert ds["kernel"].where(where, drop=True).item() == choose_kernel(entry.scene)[0]
 
 
 def test_campaign_file_carries_the_campaign_and_every_variable_its_units(factorial):

@@ -149,7 +149,7 @@ def test_show_summarises_a_file(finished_run, which):
         "Coordinates:",
         "  time (time) [s]: milling time",
         "Variables:",
-        "[m]: volume-weighted median particle diameter",
+        "[m]: volume-weighted median diameter of the volume-equivalent sphere (2 R_p)",
         "Final values:",
         "d50 = ",
         " m, hardness_mean = ",

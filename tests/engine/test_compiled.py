@@ -22,13 +22,14 @@ from model.engine.compiled import build, gate, stepper
 from model.engine.compiled.stepper import failure
 from model.engine.engine import choose_kernel
 
-FIVE = ("deformation", "hardening", "welding", "fracture", "lamellae")
+#: Every effect kernel.c implements (the gate's table); the scenes below use them all.
+KERNEL_EFFECTS = tuple(name for name, on in gate.EFFECTS.items() if on)
 RTOL = 1e-9  # rounding differences carried through a few hundred steps stay far below this
 ATOL_FRACTION = 1e-12  # for fractions in [0, 1], where 0 may come out as one rounding error
 
 
 def scene(
-    effects=FIVE,
+    effects=KERNEL_EFFECTS,
     material="Cu",
     law="voce",
     time="30 min",
@@ -48,7 +49,7 @@ def scene(
         seed=3,
         mill=mill or {"preset": "spex-8000"},
         base_mill=base_mill,
-        physics=physics,
+        physics={**scenes.COMPILED_READINGS, **physics},
     )
 
 
@@ -96,7 +97,6 @@ def test_loading_it_keeps_subnormal_numbers():
         ("deformation", "hardening", "welding"),
         ("deformation", "hardening", "fracture"),
         ("deformation", "welding", "fracture"),
-        FIVE,
     ],
     ids="+".join,
 )
@@ -116,7 +116,7 @@ def test_every_hardness_law_matches_numpy(law):
         (option, reading)
         for option, readings in gate.READINGS.items()
         for reading, on in readings.items()
-        if on and reading != PHYSICS_DEFAULTS[option]
+        if on and reading != {**PHYSICS_DEFAULTS, **scenes.COMPILED_READINGS}[option]
     ],
 )
 def test_every_alternative_reading_matches_numpy(option, reading):
@@ -183,7 +183,7 @@ def test_same_scene_and_seed_give_identical_output_in_concurrent_threads():
 def test_an_effect_that_is_off_has_no_state_for_the_kernel(off):
     """The kernel receives NULL for the arrays of an effect that is off: touching one would
     crash the process, so a finished run shows its code did not run."""
-    effects = [e for e in FIVE if e != off and not (off == "welding" and e == "lamellae")]
+    effects = [e for e in KERNEL_EFFECTS if e != off and not (off == "welding" and e == "lamellae")]
     engine = Engine(scene(effects).with_numerics(kernel="compiled"))
     ds = engine.run()
     state = {

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 import xarray as xr
 from support import scenes
-from support.scenes import ALL_EFFECTS, CU, CU_NB, NI_Y2O3
+from support.invariants import check_outputs_finite
+from support.scenes import ALL_EFFECTS, CU, CU_NB, NI_Y2O3, species
 
 from model.config.errors import ParameterError
 from model.config.parameters import PHYSICS_DEFAULTS, PHYSICS_FIELDS
@@ -58,8 +59,7 @@ def test_initial_species_masses_follow_the_volume_fractions():
 @pytest.mark.parametrize("name", FULL_SCENES)
 def test_every_output_is_finite_and_shape_factors_are_in_range(runs, name):
     ds = runs[name]
-    for var in ds.data_vars.values():
-        assert np.all(np.isfinite(var.values)), var.name
+    check_outputs_finite(ds)
     assert np.all(ds.shape_factor_mean > 0) and np.all(ds.shape_factor_mean <= 1)
     assert np.all(ds.particles_per_kg > 0)
     np.testing.assert_allclose(ds.size_distribution.sum("size_bin"), 1.0, rtol=1e-12)
@@ -332,9 +332,13 @@ ALTERNATIVE_READINGS = [
 @pytest.mark.parametrize("option, reading", ALTERNATIVE_READINGS)
 def test_every_alternative_reading_runs_and_changes_the_result(option, reading):
     """docs/model.md section 4: each reading the paper leaves open stays selectable."""
-    base = scene(time="10 min", interval="5 min")
-    default = run_scene(base)
-    alternative = run_scene(scene(time="10 min", interval="5 min", physics={option: reading}))
+    # 50 um Cu: large enough that the contact zone stays smaller than the particle, where
+    # weld_region matters (25 um Cu flattens until the contact covers it, min(a, c) = c).
+    powder = (scenes.species("Cu", "50 um"),)
+    default = run_scene(scene(powder, time="10 min", interval="5 min"))
+    alternative = run_scene(
+        scene(powder, time="10 min", interval="5 min", physics={option: reading})
+    )
     assert alternative.attrs["scene_id"] != default.attrs["scene_id"]
     assert np.all(np.isfinite(alternative.d50.values))
     changed = [
@@ -343,3 +347,24 @@ def test_every_alternative_reading_runs_and_changes_the_result(option, reading):
         if not np.array_equal(alternative[name].values, default[name].values)
     ]
     assert changed, f"physics.{option} = {reading!r} changed nothing"
+
+
+def test_trapping_by_cross_section_catches_large_particles_more_often():
+    # Cu of 10 um and Ni of 200 um, hardening only (no welds or fractures to mix them):
+    # with trapping by cross section (1 + c/r0)^2 the coarse powder is caught more often
+    # than under uniform trapping, so it hardens faster, and the fine powder slower.
+    powder = (species("Cu", "10 um", 0.5), species("Ni", "200 um", 0.5))
+
+    def hardness(trapping):
+        ds = run_scene(
+            scene(
+                powder,
+                time="10 min",
+                effects=("deformation", "hardening"),
+                physics={"trapping": trapping},
+            )
+        )
+        return ds.species_hardness_mean.values[1]  # after the first record
+
+    uniform, cross_section = hardness("uniform"), hardness("cross_section")
+    assert cross_section[1] > uniform[1] and cross_section[0] < uniform[0]

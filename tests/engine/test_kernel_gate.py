@@ -23,6 +23,7 @@ from model.config.parameters import (
     SPECIES_FIELDS,
     Field,
 )
+from model.config.scene import DEFAULT_EFFECTS
 from model.effects import EFFECTS
 from model.engine import Engine
 from model.engine.compiled import build, gate, stepper
@@ -75,7 +76,17 @@ def test_the_gate_lists_nothing_the_model_does_not_know():
 
 def test_a_setting_kernel_c_does_not_take_belongs_to_an_effect_it_does_not_implement():
     for setting, taken in gate.SETTINGS.items():
-        assert taken is True or gate.EFFECTS[taken] is False, setting
+        assert taken is True or callable(taken) or gate.EFFECTS[taken] is False, setting
+
+
+def test_a_setting_kernel_c_takes_only_at_some_values_sends_the_others_to_numpy():
+    def cu(effects=DEFAULT_EFFECTS, **physics):
+        halves = {"fragment_split": "halves", **physics}
+        return scenes.scene(scenes.CU_VOCE, time="2 min", effects=effects, physics=halves)
+
+    assert gate.unsupported(cu()) == "it does not take physics.min_crystallites = 5.0"
+    assert gate.unsupported(cu(min_crystallites=0)) is None
+    assert gate.unsupported(cu(["deformation", "welding"])) is None  # the floor stops fractures
 
 
 # --- something new: a gap, and run on numpy until the table says otherwise ------------------
@@ -110,7 +121,11 @@ def test_a_new_reading_is_a_gap_and_runs_on_numpy(monkeypatch):
     wider = dataclasses.replace(field, choices=(*field.choices, "never_covered"))
     monkeypatch.setitem(PHYSICS_FIELDS, "exposure", wider)
     assert gaps() == ["physics.exposure = 'never_covered'"]
-    scene = scenes.scene(time="2 min", physics={"exposure": "never_covered"})
+    scene = scenes.scene(
+        scenes.CU_VOCE,
+        time="2 min",
+        physics={**scenes.COMPILED_READINGS, "exposure": "never_covered"},
+    )
     engine, ds = run_without_warnings(scene)
     assert ds.attrs["kernel"] == "numpy"
     assert "physics.exposure = 'never_covered'" in ds.attrs["kernel_reason"]
@@ -120,7 +135,8 @@ def test_a_new_number_of_the_physics_is_a_gap_and_runs_on_numpy(monkeypatch):
     monkeypatch.setitem(PHYSICS_FIELDS, "new_constant", Field("1", "test only", minimum=0.0))
     monkeypatch.setitem(PHYSICS_DEFAULTS, "new_constant", 1.0)
     assert gaps() == ["physics.new_constant"]
-    _, ds = run_without_warnings(scenes.scene(time="2 min"))
+    scene = scenes.scene(scenes.CU_VOCE, time="2 min", physics=scenes.COMPILED_READINGS)
+    _, ds = run_without_warnings(scene)
     assert ds.attrs["kernel_reason"] == (
         "kernel.c cannot run this scene: it does not know physics.new_constant"
     )
@@ -151,7 +167,8 @@ def test_two_species_run_on_numpy_with_the_reason():
     )
 
 
-FIVE = ["deformation", "hardening", "welding", "fracture", "lamellae"]
+#: Every effect kernel.c implements (the gate's table).
+KERNEL_EFFECTS = [name for name, on in gate.EFFECTS.items() if on]
 
 
 def _with_requirements(effect: str) -> list[str]:
@@ -163,9 +180,9 @@ def _with_requirements(effect: str) -> list[str]:
 #: (effects, hardness law, physics) for each entry the table marks implemented.
 IMPLEMENTED = (
     [(_with_requirements(name), "voce", {}) for name, on in gate.EFFECTS.items() if on]
-    + [(FIVE, law, {}) for law, on in gate.HARDNESS_LAWS.items() if on]
+    + [(KERNEL_EFFECTS, law, {}) for law, on in gate.HARDNESS_LAWS.items() if on]
     + [
-        (FIVE, "voce", {name: value})
+        (KERNEL_EFFECTS, "voce", {name: value})
         for name, values in gate.READINGS.items()
         for value, on in values.items()
         if on
@@ -176,7 +193,10 @@ IMPLEMENTED = (
 @pytest.mark.parametrize(("effects", "law", "physics"), IMPLEMENTED, ids=str)
 def test_what_the_table_marks_implemented_runs_compiled(effects, law, physics):
     scene = scenes.scene(
-        species("Cu", "25 um", hardness_law=law), time="2 min", effects=effects, physics=physics
+        species("Cu", "25 um", hardness_law=law),
+        time="2 min",
+        effects=effects,
+        physics={**scenes.COMPILED_READINGS, **physics},
     )
     assert choose_kernel(scene) == (
         "compiled",
@@ -187,7 +207,10 @@ def test_what_the_table_marks_implemented_runs_compiled(effects, law, physics):
 def test_a_setting_of_an_effect_kernel_c_lacks_does_not_stop_it():
     # friction and the impact angle matter only with impact_angle, which is off here
     scene = scenes.scene(
-        time="2 min", mill={"friction_coefficient": "0.1", "impact_angle": "1 deg"}
+        scenes.CU_VOCE,
+        time="2 min",
+        mill={"friction_coefficient": "0.1", "impact_angle": "1 deg"},
+        physics=scenes.COMPILED_READINGS,
     )
     assert gate.unsupported(scene) is None
 
@@ -215,17 +238,22 @@ def test_the_shared_constants_are_the_python_values_and_codes():
     modes = [int(flags[f"EXPOSURE_{mode.upper()}"]) for mode in gate.READINGS["exposure"]]
     assert laws == list(range(len(gate.HARDNESS_LAWS))) and modes == [0, 1, 2]
     # Tally.counters in the order stepper.py reads them back
-    assert [int(flags[index]) for index in gate.COUNTERS.values()] == list(range(6))
+    assert [int(flags[index]) for index in gate.COUNTERS.values()] == list(
+        range(len(gate.COUNTERS))
+    )
     assert int(flags["N_COUNTERS"]) == len(gate.COUNTERS) == len(stepper._Tally().counters)
 
 
 def test_the_shared_constants_are_part_of_the_build_and_its_cache_key(monkeypatch):
     assert set(gate.kernel_definitions()) <= set(build.COMPILE_FLAGS)
     key = build._key("cc")
-    monkeypatch.setattr(build, "COMPILE_FLAGS", (*build.COMPILE_FLAGS[:-1], "-DN_COUNTERS=7"))
+    monkeypatch.setattr(build, "COMPILE_FLAGS", (*build.COMPILE_FLAGS[:-1], "-DN_COUNTERS=99"))
     assert build._key("cc") != key
 
 
 def test_the_kernel_raises_the_counters_of_the_processes_it_implements():
-    engine = Engine(scenes.scene(time="2 min", effects=FIVE))
-    assert set(gate.COUNTERS) == set(engine.counters)
+    engine = Engine(scenes.scene(time="2 min", effects=KERNEL_EFFECTS))
+    # all but the particle-size floor's, which stops fractures only in scenes kernel.c
+    # does not run (physics.min_crystallites above 0)
+    assert set(engine.counters) - set(gate.COUNTERS) == {"validity_particle_size_floor"}
+    assert set(gate.COUNTERS) <= set(engine.counters)

@@ -11,6 +11,7 @@ from model.physics.contact import (
     contact_radius,
     deformed_zone_radius,
     strain_rate,
+    trapping_weights,
 )
 
 # Table A1 inputs (SI): v, R, rho_b (steel), H, h0.
@@ -113,3 +114,15 @@ def test_coating_strain_vectorised_marks_only_capped_elements():
 def test_strain_rate_by_hand():
     # 0.3 / 2.44e-5 s = 12295.08 1/s
     assert strain_rate(0.3, 2.44e-5) == pytest.approx(12295.08, rel=1e-6)
+
+
+def test_trapping_weights_by_hand_keep_the_powders_catch_rate():
+    # r0 = 100 um; c = 0, 100, 300 um: areas (1 + c/r0)^2 = 1, 4, 16, volumes 1, 1, 2:
+    # <area>_V = (1 + 4 + 32) / 4 = 9.25
+    major = np.array([0.0, 100e-6, 300e-6])
+    volume = np.array([1.0, 1.0, 2.0])
+    w = trapping_weights(major, volume, 100e-6)
+    np.testing.assert_allclose(w, np.array([1.0, 4.0, 16.0]) / 9.25, rtol=1e-12)
+    assert np.sum(w * volume) / np.sum(volume) == pytest.approx(1.0, rel=1e-12)
+    # particles far smaller than the zone are all trapped alike
+    np.testing.assert_allclose(trapping_weights(np.full(3, 1e-9), volume, 1e-3), 1.0, rtol=1e-5)

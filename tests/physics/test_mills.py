@@ -37,13 +37,13 @@ def test_ball_count_falls_as_the_cube_of_the_radius_at_a_fixed_ratio():
     assert counts[1] / counts[2] == pytest.approx(8.0, rel=1e-3)
 
 
-def test_the_coating_spreads_the_bulk_powder_over_balls_and_vial():
+def test_the_coating_spreads_the_bulk_powder_over_the_balls():
     # 10 g of Cu at packing 0.6: 1.8664e-6 m^3 of bulk powder; 12 balls of 6.35 mm radius,
-    # 12 x 4 pi 6.35e-3^2 = 6.0805e-3 m^2; vial pi 0.038 x 0.057 + pi 0.038^2 / 2 = 9.0729e-3
-    h0 = charge.coating_thickness(0.010, CU, 0.6, 12, 6.35e-3, 0.038, 0.057)
-    assert h0 == pytest.approx(1.8664e-6 / (6.0805e-3 + 9.0729e-3), rel=1e-4)  # 123 um
+    # 12 x 4 pi 6.35e-3^2 = 6.0805e-3 m^2: h0 = 307 um
+    h0 = charge.coating_thickness(0.010, CU, 0.6, 12, 6.35e-3)
+    assert h0 == pytest.approx(1.8664e-6 / 6.0805e-3, rel=1e-4)
     # the paper's "on the order of 100 um" (Section II)
-    assert 50e-6 < h0 < 200e-6
+    assert 30e-6 < h0 < 1e-3
 
 
 def test_the_fill_counts_balls_as_a_random_packing_and_the_powder_at_its_packing():
@@ -235,25 +235,50 @@ def _impacts_per_particle_per_second(scene):
 
 
 @pytest.mark.parametrize("preset", ["spex-8000", "planetary", "attritor"])
-def test_bigger_balls_at_a_fixed_ratio_hit_harder_and_each_particle_less_often(preset):
+def test_bigger_balls_at_a_fixed_ratio_are_fewer_collide_less_and_hit_harder(preset):
+    """At a fixed ratio N falls as R^-3, and so does the collision rate at a given speed;
+    the energy of an impact rises as R^3 v^2.  Each collision traps more powder (its zone
+    pi R alpha0 grows as R^2, its coating as R), so each particle's impact rate goes with a
+    ball's own collision rate times the impact speed alone (docs/model.md 5.1).
+    """
     small, large = ({"ball_radius": r} for r in ("2 mm", "4 mm"))
     a, b = describe_mill(preset, "Cu", small), describe_mill(preset, "Cu", large)
     assert b["ball_count"] < a["ball_count"] / 7  # about R^-3
-    assert b["impact_energy_mean"] > a["impact_energy_mean"]
-    assert _impacts_per_particle_per_second(_mill_scene(preset=preset, **large)) < (
-        _impacts_per_particle_per_second(_mill_scene(preset=preset, **small))
+    speeds = b["impact_velocity_mean"] / a["impact_velocity_mean"]
+    counts = b["ball_count"] / a["ball_count"]
+    per_ball = (b["collision_frequency"] / b["ball_count"]) / (
+        a["collision_frequency"] / a["ball_count"]
     )
+    assert b["collision_frequency"] / a["collision_frequency"] == pytest.approx(counts * per_ball)
+    assert b["collision_frequency"] < a["collision_frequency"] / 3
+    assert b["impact_energy_mean"] > 4 * a["impact_energy_mean"]
+    rate_a = _impacts_per_particle_per_second(_mill_scene(preset=preset, **small))
+    rate_b = _impacts_per_particle_per_second(_mill_scene(preset=preset, **large))
+    # lambda = f phi pi R alpha0 2 h0 rho / M with f = N nu, alpha0 = R v (rho_b/H)^1/2 and
+    # h0 = M / (rho phi N 4 pi R^2): lambda = nu v (rho_b/H)^1/2 / 2, R and N cancel
+    assert rate_b / rate_a == pytest.approx(per_ball * speeds, rel=1e-9)
 
 
 @pytest.mark.parametrize("preset", ["spex-8000", "planetary", "attritor"])
-def test_more_balls_on_the_same_powder_hit_each_particle_more_often_as_hard(preset):
+def test_more_balls_on_the_same_powder_thin_its_coating_and_strain_it_more(preset):
+    """Twice the balls on the same powder: each through half the coating (alpha0/h0 doubles,
+    so every impact strains the powder more), at the same energy.  A shaker's or planetary
+    mill's balls each hit the vial as often, so the collision rate doubles and each particle
+    is caught as often; an attritor's denser ball bed collides more per ball (phi g0 rises),
+    so there each particle is caught more often too."""
     few, many = ({"ball_count": n} for n in (10, 20))
     a, b = describe_mill(preset, "Cu", few), describe_mill(preset, "Cu", many)
     assert b["ball_to_powder_ratio"] == pytest.approx(2 * a["ball_to_powder_ratio"])
     assert b["impact_energy_mean"] == pytest.approx(a["impact_energy_mean"])
-    assert _impacts_per_particle_per_second(_mill_scene(preset=preset, **many)) > (
-        _impacts_per_particle_per_second(_mill_scene(preset=preset, **few))
-    )
+    assert b["coating_thickness"] == pytest.approx(a["coating_thickness"] / 2)
+    rate_few = _impacts_per_particle_per_second(_mill_scene(preset=preset, **few))
+    rate_many = _impacts_per_particle_per_second(_mill_scene(preset=preset, **many))
+    if preset == "attritor":
+        assert b["collision_frequency"] > 2 * a["collision_frequency"]
+        assert rate_many > rate_few
+    else:
+        assert b["collision_frequency"] == pytest.approx(2 * a["collision_frequency"])
+        assert rate_many == pytest.approx(rate_few, rel=1e-12)
 
 
 def test_a_value_given_directly_overrides_its_derivation():

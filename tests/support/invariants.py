@@ -62,7 +62,17 @@ def check_invariants(scene, engine, ds) -> None:
 
 
 def check_outputs_finite(ds) -> None:
-    bad = [name for name, var in ds.data_vars.items() if not np.all(np.isfinite(var.values))]
+    """Every output finite, but the time of an event that never came (NaN: never), which is
+    NaN or inside the milling time."""
+    bad = [
+        name
+        for name, var in ds.data_vars.items()
+        if not (
+            np.all(np.isfinite(var.values))
+            or "(NaN: never)" in var.attrs.get("long_name", "")
+            and (np.isnan(var) or 0 <= var <= ds.time[-1])
+        )
+    ]
     assert not bad, f"outputs with non-finite values: {bad}"
 
 

@@ -216,10 +216,10 @@ class RecordingEngine(Engine):
         self.props = RecordingProps(self.props, self.recorder)
         return RecordingPopulation(population, self.recorder)
 
-    def fracture(self, ctx, positions):
+    def fracture(self, ctx, positions, shares=None):
         self.recorder.touch("write", "fractured")
         with self.recorder.running(ENGINE):
-            super().fracture(ctx, positions)
+            super().fracture(ctx, positions, shares)
 
     def weld(self, ctx, first, second, encapsulated):
         with self.recorder.running(ENGINE):

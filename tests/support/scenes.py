@@ -18,6 +18,13 @@ CU = species("Cu", "25 um")
 CU_NB = (species("Cu", "25 um", 0.7), species("Nb", "20 um", 0.3))
 NI_Y2O3 = (species("Ni", "25 um", 0.98), species("Y2O3", "5 um", 0.02))
 ALL_EFFECTS = tuple(EFFECTS)
+#: The readings kernel.c implements where the defaults are numpy's alone: the paper's
+#: equal halves and no particle-size floor (model/engine/compiled/gate.py); with a
+#: hardness law other than hall_petch, a scene kernel.c can run.
+COMPILED_READINGS = {"fragment_split": "halves", "min_crystallites": 0}
+CU_VOCE = species("Cu", "25 um", hardness_law="voce")
+#: A process control agent table ([scene.pca]) for scenes with effect `pca`.
+STEARIC_ACID = {"agent": "stearic-acid", "amount": "1 wt%"}
 
 #: The paper's Table A1 collision as a mill table, the conditions most tests are set in.
 #: The shaker preset derives its impact velocity, collision frequency and coating from its
@@ -60,6 +67,8 @@ def scene(
     }
     if interval is not None:
         spec["output_interval"] = interval
+    if pca is None and "pca" in effects:
+        pca = STEARIC_ACID  # the effect needs an agent: the commonest
     if pca is not None:
         spec["pca"] = dict(pca)
     return build_scene(spec, seed=seed)

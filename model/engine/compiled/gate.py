@@ -50,6 +50,8 @@ READINGS = {
     "compliance": {"appendix": True, "printed": True},
     "weld_region": {"plastic_zone": True, "particle": True},
     "fracture_clock": {"since_formation": True, "since_fracture": True},
+    "fragment_split": {"beta": False, "halves": True},
+    "trapping": {"uniform": True, "cross_section": False},
 }
 
 #: Every other setting of a scene, as group.field: True where the compiled path takes its
@@ -144,6 +146,7 @@ SETTINGS = {
 COUNTERS = {
     "validity_approach_reaches_coating": "C_APPROACH",
     "validity_particle_thicker_than_coating": "C_THICK",
+    "validity_particle_larger_than_ball": "C_LARGE",
     "validity_media_hardness_reached": "C_MEDIA",
     "validity_dynamic_fracture_regime": "C_DYNAMIC",
     "validity_shape_factor_floor": "C_FLOOR",

@@ -373,7 +373,8 @@ HOT deformation(const Params *P, int64_t caught, double coating, const double *r
     const double media_hardness = P->media_hardness, rate_limit = P->rate_limit;
     const double max_strain = P->max_strain, reach = P->ball_radius * P->velocity;
     const double ball_density = P->ball_density;
-    int64_t approach = 0, thick = 0, media = 0, dynamic = 0, floor = 0;
+    const double ball_radius = P->ball_radius;
+    int64_t approach = 0, thick = 0, media = 0, dynamic = 0, floor = 0, large = 0;
     for (int64_t k = 0; k < caught; k++) {
         double own = reach * sqrt(ball_density / H[k]); /* centre_approach */
         double alpha = speed[k] * fmax(own - position[k] * zone, 0.0);
@@ -390,12 +391,14 @@ HOT deformation(const Params *P, int64_t caught, double coating, const double *r
         f[k] = ductile ? fmax(flat, SHAPE_FACTOR_FLOOR) : f[k];
         approach += clamped;
         thick += thickness > h0;
+        large += radius > ball_radius;
         media += H[k] >= media_hardness;
         dynamic += eps / duration > rate_limit;
         floor += floored && ductile;
     }
     counters[C_APPROACH] += approach;
     counters[C_THICK] += thick;
+    counters[C_LARGE] += large;
     counters[C_MEDIA] += media;
     counters[C_DYNAMIC] += dynamic;
     counters[C_FLOOR] += floor;

@@ -6,15 +6,21 @@ from support import scenes
 from support.invariants import COMMINUTION, SHAPE_FLOOR, run_case
 from support.scenes import CU, species
 
+#: Cu's plateaus by hand (model/config/presets/materials.toml): voce's saturation
+#: hardness; hall_petch's H_cw + k_H (d_ss^-1/2 - d0^-1/2), 1.1 GPa plus 85.8 kPa m^1/2 on
+#: crystallites refined from 10 um to 27.5 nm.
+CU_PLATEAU = {"voce": 1.6e9, "hall_petch": 1.1e9 + 85.8e3 * (27.5e-9**-0.5 - 10e-6**-0.5)}
 
-def test_a_hundred_thousand_impacts_per_particle():
+
+@pytest.mark.parametrize("law", CU_PLATEAU)
+def test_a_hundred_thousand_impacts_per_particle(law):
     # 2e7 collisions per second (5000 times the SPEX preset) catch every particle every
     # 3 ms; 5 min of milling is 1e5 time steps of one impact each.  Without welds or
-    # fractures (the cheap path, 32 particles) accumulated strains reach ~1e4: the voce
-    # law's exponential must not underflow, and flattening with nothing to re-form the
+    # fractures (the cheap path, 32 particles) accumulated strains reach ~1e4: the laws'
+    # exponentials must not underflow, and flattening with nothing to re-form the
     # particles holds them at the shape-factor floor, the one domain exit expected.
     scene = scenes.scene(
-        CU,
+        species("Cu", "25 um", hardness_law=law),
         effects=["deformation", "hardening"],
         time="5 min",
         interval="1 min",
@@ -24,7 +30,7 @@ def test_a_hundred_thousand_impacts_per_particle():
     )
     engine, ds = run_case(scene, domain={SHAPE_FLOOR})
     assert ds.impacts_per_particle.values[-1] > 1e5
-    assert np.all(engine.pop["hardness"] == pytest.approx(1.6e9, rel=1e-12))  # voce saturated
+    assert np.all(engine.pop["hardness"] == pytest.approx(CU_PLATEAU[law], rel=1e-12))
 
 
 @pytest.mark.parametrize("particles", [2, 3])
@@ -79,22 +85,31 @@ def test_every_particle_fractures_at_every_impact():
     # K_Ic = 1e-3 MPa m^1/2, so a_c (~J_Ic = K^2/E) is nanometres and q << 1 in Eq. 16; a
     # constant hardness law keeps every particle as hard as the coating, so every caught
     # particle strains (alpha = (1 - U) alpha0 > 0).  No particle is below the limit.
-    scene = scenes.scene(
-        species(
-            "Cu",
-            "25 um",
-            hardness_law="constant",
-            fracture_strain=1e-9,
-            fracture_toughness="1e-3 MPa*m**0.5",
-        ),
-        effects=["deformation", "hardening", "fracture"],
-        time="1 min",
-        interval="10 s",
-        # every particle impacted every step: the same number of impacts for all of them
-        numerics={"catch_probability": 1.0},
-    )
-    _, ds = run_case(scene, quiet={COMMINUTION})
-    assert np.all(ds.fracture_probability.values[1:] == 1.0)
+    def fractured(split):
+        scene = scenes.scene(
+            species(
+                "Cu",
+                "25 um",
+                hardness_law="constant",
+                fracture_strain=1e-9,
+                fracture_toughness="1e-3 MPa*m**0.5",
+            ),
+            effects=["deformation", "hardening", "fracture"],
+            time="1 min",
+            interval="10 s",
+            physics={"fragment_split": split},
+            # every particle impacted every step: the same number of impacts for all of them
+            numerics={"catch_probability": 1.0},
+        )
+        ds = run_case(scene, quiet={COMMINUTION})[1]
+        assert np.all(ds.fracture_probability.values[1:] == 1.0)
+        return ds
+
+    halves, beta = fractured("halves"), fractured("beta")
     # each impact halves the volume: d50 falls by 2^(1/3) per impact per particle
-    impacts = ds.impacts_per_particle.values[-1]
-    assert ds.d50.values[-1] == pytest.approx(ds.d50.values[0] * 2 ** (-impacts / 3), rel=0.1)
+    impacts = halves.impacts_per_particle.values[-1]
+    d50 = halves.d50.values
+    assert d50[-1] == pytest.approx(d50[0] * 2 ** (-impacts / 3), rel=0.1)
+    # unequal fragments (drawn from their own stream) make as many particles as halves
+    np.testing.assert_allclose(beta.particles_per_kg, halves.particles_per_kg, rtol=1e-12)
+    assert not np.array_equal(beta.d50.values, d50)
