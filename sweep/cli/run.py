@@ -1,5 +1,6 @@
 """`masweep run`: every scene of a campaign, resuming a previous run, then combined."""
 
+import sys
 import time
 from pathlib import Path
 from typing import Annotated
@@ -7,11 +8,16 @@ from typing import Annotated
 import typer
 from rich.progress import TextColumn
 
-from sweep import execute, store
+from sweep import estimate, execute, store
+from sweep.campaign import Campaign
 from sweep.cli.app import app
-from sweep.cli.errors import CampaignFile, fail, load_or_exit
+from sweep.cli.errors import CampaignFile, Yes, fail, load_or_exit
 from sweep.cli.progress import progress_bar
+from sweep.cli.validate import scene_count
 from sweep.store import SceneSummary
+
+#: Scenes recomputed after a failed check that the summary names one by one.
+MAX_LISTED = 10
 
 
 class ProgressBar(execute.RunObserver):
@@ -40,8 +46,12 @@ class ProgressBar(execute.RunObserver):
             self.task, advance=1, **{key: fields[key] + 1, "left": fields["left"] - 1}
         )
 
+    def dashboard(self, address: str) -> None:
+        self.progress.console.print(f"dashboard: {address}")
+
     def stop(self) -> None:
-        self.progress.stop()
+        if self.task is not None:  # a stopped bar that never started would print a blank line
+            self.progress.stop()
 
 
 @app.command()
@@ -61,30 +71,69 @@ def run(
         int | None, typer.Option(help="Workers of the local pool (default: all cores).", min=1)
     ] = None,
     fresh: Annotated[bool, typer.Option("--fresh", help="Recompute every scene.")] = False,
+    dashboard: Annotated[
+        bool,
+        typer.Option(
+            "--dashboard",
+            help="Serve the local pool's dask dashboard on 127.0.0.1 (off by default: any "
+            "local user can read it); its address is printed.",
+        ),
+    ] = False,
+    yes: Yes = False,
 ) -> None:
-    """Run every scene of a campaign (resuming a previous run) and combine the results."""
-    campaign = load_or_exit(campaign_file)  # validates everything before anything is created
+    """Run every scene of a campaign (resuming a previous run) and combine the results.
+
+    A campaign estimated above the confirmation threshold (estimate.CONFIRM_CORE_HOURS of one
+    core, for the whole campaign) is started only after a yes at the terminal, or with --yes.
+    """
+    campaign = load_or_exit(campaign_file, yes)  # validates everything before anything is created
     try:
         execute.parse_scheduler(scheduler)
         execute.check_workers(workers)
     except execute.SchedulerError as exc:
         fail(str(exc))
-    if out.exists() and not out.is_dir():
-        fail(f"--out {out}: exists and is not a folder")
+    confirm_cost(campaign, yes)
     bar = ProgressBar()
     start = time.perf_counter()
     try:
         report = execute.run_campaign(
-            campaign, out, scheduler=scheduler, workers=workers, fresh=fresh, observer=bar
+            campaign,
+            out,
+            scheduler=scheduler,
+            workers=workers,
+            fresh=fresh,
+            dashboard=dashboard,
+            observer=bar,
         )
-    except (execute.SchedulerError, store.StoreBusy) as exc:
+    except (execute.SchedulerError, store.StoreError) as exc:
         fail(str(exc))
     except KeyboardInterrupt:
         fail("interrupted: finished scenes are kept; run the same command again to resume", 130)
     finally:
         bar.stop()
     print_report(report, time.perf_counter() - start)
-    raise typer.Exit(1 if report.failed else 0)
+    raise typer.Exit(1 if report.failed or report.problems else 0)
+
+
+def confirm_cost(campaign: Campaign, yes: bool) -> None:
+    """Say what the campaign will cost; above the threshold, go on only if the user agrees."""
+    seconds = estimate.campaign_seconds(campaign)
+    typer.echo(f"{campaign.name}: {scene_count(campaign)}; {estimate.summary(seconds)}")
+    if yes or seconds <= estimate.CONFIRM_CORE_HOURS * 3600:
+        return
+    question = (
+        f"{campaign.path}: estimated {estimate.describe(seconds)} of computing, more than "
+        f"{estimate.CONFIRM_CORE_HOURS:g} h of one core"
+    )
+    if not interactive():
+        fail(f"{question}; pass --yes to run it")
+    if not typer.confirm(f"{question}; start it?", err=True):
+        fail("not started")
+
+
+def interactive() -> bool:
+    """Whether someone at a terminal can answer a question."""
+    return sys.stdin.isatty()
 
 
 def print_report(report: execute.RunReport, wall_time: float) -> None:
@@ -94,11 +143,21 @@ def print_report(report: execute.RunReport, wall_time: float) -> None:
         report.summaries[i].status == "done" for i in report.computed if i in report.summaries
     )
     typer.echo(
-        f"{campaign.name}: {total} scenes, {len(report.done)} done ({computed_done} computed, "
-        f"{len(report.reused)} reused), {len(report.failed)} failed in "
-        f"{wall_time:.1f} s; results in {report.store.root}"
+        f"{campaign.name}: {store.plural(total, 'scene')}, {len(report.done)} done "
+        f"({computed_done} computed, {len(report.reused)} reused), {len(report.failed)} failed "
+        f"in {wall_time:.1f} s; results in {report.store.root}"
     )
     entries = {e.id: e for e in campaign.scenes}
+    damaged = list(report.damaged.items())
+    for scene_id, problem in damaged[:MAX_LISTED]:
+        typer.echo(
+            f"  recomputed {scene_id} ({store.describe_entry(campaign, entries[scene_id])}): "
+            f"its file failed its check: {problem}"
+        )
+    if len(damaged) > MAX_LISTED:
+        typer.echo(f"  and {len(damaged) - MAX_LISTED} more recomputed; run.log lists them all")
+    for problem in report.problems:
+        typer.echo(f"  {problem}")
     for summary in report.failed:
         typer.echo(
             f"  failed {summary.id} ({store.describe_entry(campaign, entries[summary.id])}):"
