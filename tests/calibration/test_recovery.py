@@ -2,7 +2,7 @@
 
 The data are made at known values of the constants with another seed than the campaign's
 and 3 % relative noise (tests/support/calibration.py); the fit starts from the campaign's
-own values (fracture_strain 0.1, voce_strain 5, the Cu preset).  The reported 95 %
+own values (fracture_strain 0.1, cold_work_strain 1, the Cu preset).  The reported 95 %
 intervals must contain the true values and the estimates lie within TOLERANCE of them.
 """
 
@@ -43,9 +43,9 @@ def test_one_constant_is_recovered_with_an_interval_that_contains_it(tmp_path):
 
 @pytest.mark.slow  # about a minute: some 60 points of 4 runs
 def test_two_constants_are_recovered_with_intervals_that_contain_them(tmp_path):
-    truth = {"powder.Cu.fracture_strain": 0.11, "powder.Cu.voce_strain": 3.5}
+    truth = {"powder.Cu.fracture_strain": 0.11, "powder.Cu.cold_work_strain": 0.7}
     result, found = _fit(
-        tmp_path, truth, ["powder.Cu.fracture_strain", "powder.Cu.voce_strain=2..8"]
+        tmp_path, truth, ["powder.Cu.fracture_strain", "powder.Cu.cold_work_strain=0.3..3"]
     )
     _check(found, truth)
     assert abs(result.estimate.correlation[0, 1]) < 0.95

@@ -9,30 +9,11 @@ that reproduces the table.
 import json
 
 import pytest
+from support.table_a1 import TABLE_A1, TOLERANCE, table_a1_from_the_api
 from typer.testing import CliRunner
 
-from model.config.quantities import to_si
-from model.physics.collision import compression_duration, plastic_stage_frequency
-from model.physics.contact import centre_approach, coating_strain, contact_radius
+from model.physics.contact import coating_strain
 from sweep.cli import app
-
-TABLE_A1 = {"approach": 26e-6, "contact_radius": 177e-6, "strain": 0.3, "duration": 2.44e-5}
-TOLERANCE = 0.02
-
-
-def table_a1_from_the_api() -> dict:
-    velocity = to_si("3.9 m/s", "m/s")
-    radius = to_si("0.24 cm", "m")
-    coating = to_si("100 um", "m")
-    hardness = to_si("1 GPa", "Pa")
-    density = to_si("7.86 g/cm3", "kg/m^3")
-    approach = centre_approach(velocity, radius, density, hardness)
-    return {
-        "approach": approach,
-        "contact_radius": contact_radius(approach, radius),
-        "strain": coating_strain(approach, coating).value,
-        "duration": compression_duration(plastic_stage_frequency(radius, density, hardness)),
-    }
 
 
 @pytest.mark.parametrize("quantity", sorted(TABLE_A1))

@@ -1,8 +1,8 @@
 """A tiny Cu campaign for calibration tests, and measurements made by masweep at known values.
 
 The scene is the default campaign's [scene] (campaigns/cu-spex.toml: the SPEX preset with
-every impact at the mean velocity) with 256 particles and an hour of milling, so that a run
-takes about a tenth of a second.  `measurements` writes a CSV of d50 and hardness_mean made
+every impact at the mean velocity) with 256 particles and three hours of milling (fractures start
+after about half an hour), so that a run takes a fraction of a second.  `measurements` writes a CSV of d50 and hardness_mean made
 at other values of the constants, with another seed (the mean of several replicates: a
 measurement sees the whole powder, not 256 particles) and added relative noise.
 """
@@ -21,7 +21,7 @@ seed = 3
 
 [scene]
 milling_time = "{milling_time}"
-output_interval = "5 min"
+output_interval = "15 min"
 effects = ["deformation", "hardening", "welding", "fracture"]
 
 [scene.mill]
@@ -40,7 +40,7 @@ DATA_SEED = 99  # the measurements' seed: not the campaign's
 DATA_REPLICATES = 6
 
 
-def write_campaign(folder: Path, name="tiny", milling_time="1 h", particles=256) -> Path:
+def write_campaign(folder: Path, name="tiny", milling_time="3 h", particles=256) -> Path:
     path = Path(folder) / f"{name}.toml"
     path.write_text(CAMPAIGN.format(name=name, milling_time=milling_time, particles=particles))
     return path

@@ -1,0 +1,24 @@
+"""The README's validation table and tests/validation/test_validation.py list the same rows."""
+
+import re
+from pathlib import Path
+
+import test_validation
+
+README = Path(__file__).resolve().parents[2] / "README.md"
+
+
+def table_ids() -> list[str]:
+    section = README.read_text().split("## Validation", 1)[1].split("\n## ", 1)[0]
+    return re.findall(r"^\| (V\d\d) \|", section, flags=re.MULTILINE)
+
+
+def validation_test_ids() -> list[str]:
+    names = [name for name in dir(test_validation) if re.match(r"test_v\d\d_", name)]
+    return sorted(f"V{name[6:8]}" for name in names)
+
+
+def test_every_row_of_the_table_is_a_test_and_every_test_a_row():
+    rows = table_ids()
+    assert len(rows) == len(set(rows)) and rows == sorted(rows)
+    assert rows == validation_test_ids()
