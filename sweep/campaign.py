@@ -29,6 +29,7 @@ from model.config.errors import ParameterError, suggest
 from model.config.parameters import (
     MILL_FIELDS,
     NUMERICS_FIELDS,
+    PCA_FIELDS,
     PHYSICS_FIELDS,
     SCENE_FIELDS,
     SPECIES_FIELDS,
@@ -320,6 +321,7 @@ def scene_fields(species) -> dict[str, Field | None]:
         )
     paths.update({f"numerics.{name}": f for name, f in NUMERICS_FIELDS.items()})
     paths.update({f"physics.{name}": f for name, f in PHYSICS_FIELDS.items()})
+    paths.update({f"pca.{name}": f for name, f in PCA_FIELDS.items()})
     return paths
 
 

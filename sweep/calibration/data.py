@@ -196,7 +196,7 @@ def _check_times(path, times, lines, column, factor: float, scene: Scene) -> Non
                 f"line {line}, column {text!r}",
                 "times must increase: this time is not after the previous row's",
             )
-        if time > scene.milling_time * (1 + 1e-9):
+        if time > scene.milling_time * (1 + 1e-6):  # the end, written to six digits, is in
             raise DataError(
                 path,
                 f"line {line}, column {text!r}",

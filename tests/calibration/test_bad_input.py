@@ -48,9 +48,9 @@ def _run(tmp_path, text, *fits, extra=()):
         (f"{GOOD_HEADER}\n0.2, nan, 1\n", "line 2, column 'd50 [um]'", "finite number"),
         (f"{GOOD_HEADER}\n0.2, 50, NaN\n", "line 2, column 'hardness_mean [GPa]'", "finite number"),
         (
-            f"{GOOD_HEADER}\n0.2, 50, 1\n1.5, 60, 1\n",
+            f"{GOOD_HEADER}\n0.2, 50, 1\n3.5, 60, 1\n",
             "line 3, column 'time [h]'",
-            "beyond the scene's milling time (1 h)",
+            "beyond the scene's milling time (3 h)",
         ),
         (f"{GOOD_HEADER}\n0.2, 50\n", "line 2", "2 values for 3 columns"),
         (f"{GOOD_HEADER}\n0.2, , 1\n", "line 2, column 'd50 [um]'", "empty value"),

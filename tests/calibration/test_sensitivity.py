@@ -21,7 +21,11 @@ OXIDE = "physics.oxide_coverage_time"
 
 
 def _run(tmp_path, method, *vary, samples):
-    campaign = write_campaign(tmp_path, milling_time="1 h", particles=128)
+    # the voce law, and every hit of the SPEX preset trapping powder (impact_share 1), so
+    # that the hardness saturates within the hour
+    campaign = write_campaign(
+        tmp_path, milling_time="1 h", particles=128, hardness_law="voce", mill={"impact_share": 1}
+    )
     args = ["sensitivity", str(campaign), "--method", method, "--samples", str(samples)]
     args += [a for v in vary for a in ("--vary", v)]
     args += ["--scheduler", "synchronous", "--out", str(tmp_path / "out")]

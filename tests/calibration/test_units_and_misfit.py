@@ -27,10 +27,14 @@ def test_default_ranges_follow_the_fields_admissible_range(scene):
     r = parse_range("powder.Cu.fracture_strain", scene, "--fit")
     assert (r.low, r.high, r.log) == (pytest.approx(0.025), pytest.approx(0.4), True)
     assert r.value(0.5) == pytest.approx(0.1)  # the geometric middle
-    # impact_share: (0, 1]; the SPEX preset's 1 -> 0.25 .. 1, linear (a factor 4 < 10)
+    # impact_share: (0, 1]; the SPEX preset's 0.04 -> 0.01 .. 1 (a factor 4 below, the
+    # bound above), a factor 100: a log scale
     r = parse_range("mill.impact_share", scene, "--fit")
-    assert (r.low, r.high, r.log) == (0.25, 1.0, False)
-    assert r.value(0.5) == pytest.approx(0.625)
+    assert (r.low, r.high, r.log) == (pytest.approx(0.01), 1.0, True)
+    assert r.value(0.5) == pytest.approx(0.1)
+    # an admissible range closed on both sides within a factor 10: linear
+    r = parse_range("mill.restitution", scene, "--fit")
+    assert r.log is False
     # the impact angle has an admissible range of its own: 0 .. pi/2
     r = parse_range("mill.impact_angle", scene, "--fit")
     assert (r.low, r.high) == (0.0, pytest.approx(math.pi / 2))

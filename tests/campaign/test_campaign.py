@@ -428,7 +428,7 @@ def test_validate_prints_a_summary():
     result = invoke("validate", CAMPAIGNS / "cu-spex.toml")
     assert result.exit_code == 0
     summary, cost = result.stdout.splitlines()
-    assert summary == "cu-spex: 48 scenes, valid"
+    assert summary == "cu-spex: 72 scenes, valid"
     assert cost.startswith("  estimated ") and "of computing on one core" in cost
 
 

@@ -16,39 +16,47 @@ from sweep.campaign import load_campaign
 
 ROOT = Path(__file__).resolve().parents[2]
 
-#: Computed at MODEL_VERSION below (0.3.0: the mill derived from its knobs, issue 12).
-PINNED_VERSION = "0.3.0"
+#: Computed at MODEL_VERSION below (0.4.0: milled powder, issue 13).
+PINNED_VERSION = "0.4.0"
 #: In the order `masweep expand` lists the scenes; whitespace-separated.
 IDS = {
+    "campaigns/al-pca.toml": """
+        c1fd32ce2273dfe6 116179263100ec71 529df3a2ec65e568 bbb46b3c95904718
+    """.split(),
     "campaigns/cu-nb-attritor.toml": """
-        65ac4ec3b54990b0 409f334c4c851257 c78c46ccf6e4f4d7
+        30150cb504b9d4bf f1569394de51b24e 21e432f6691cfa46
     """.split(),
     "campaigns/cu-spex.toml": """
-        2616221b343a2726 d91b23ec120ed59c ba5013a1d44dde7b 8db84cbc8908213d 138e8e440a4028eb
-        0fdc39348a3e52c5 95cf8ffc01442de8 d3eb42519e65ae76 623818fce48a070a 4edb580a8afd5f76
-        740f9e8022be89f4 d1e98b8de91b5919 98d7a3de68f11732 75206ed98c5ac28c b6fc502ea1b96cb7
-        d3c9e8923a3b6f42 161a210b62e83856 96dd621d4f6522eb 4a1c3b17d4be1c98 5e0e6539c6a72ccc
-        16548ceb7a12530d 9ca64ef6cb7d9e1a fd3688915eabbc31 36299c62dd54f070 96f8a3450bed7c85
-        e15ddca8b595d613 f784412c6f39207e 864c8570ecc4450d eb388f02f19c70cf 9f1d5256386daf69
-        7ed74f79e1f6324d fbd3bad9b9af4628 b4bb29a7523bdd1e f547c4c8f909e1d0 813374fbcbed4d32
-        592665fd3968f5d3 2014e9cb816b0b0e 5c206fe54be19051 c697f09298fd91c7 8cfac6a596539115
-        6444d69a3a086190 c7814e05294dbcf7 7577e4c1f511b45a c7c4a0a14f9c1083 07927c37031414cb
-        bae122d4c70225ba d6639a0b11eefd17 18bf75b3bf6f2cb2
+        a4b1b775187271e8 c8ac6d6c02af442b e0f388d8b6d98f4a e1a7e0b41832eef4 6403caf64443062f
+        3dfce5acf0a80f05 371e357328cc120a 0524cc073a5b35df 54dd9c796c2b5f7b bc6825ce55f20f8f
+        8a595d7b7ca680bc 4934bf102124ff8c 6404f7c565db0a68 763df313eea69a80 3a2568dbe1a9bdaa
+        eca4d0fccdabe106 ac3d95a941319284 b79c3e2022e53f86 d247afaae7724487 88a012f896295e20
+        0a532dd5738df1bd cca90c156709f4a1 966fb0e809d36ae8 1e99dbc8f6d49327 25470da02b3dbedf
+        84d9907f697b6be4 ccb7a76b991d36aa 5ed2990d979c8c5d 5aa37c513972b684 70396ea7bf90f4cc
+        c93ff4c6ecb0a62c 25e63ff180aee3ca 5bb30dce602bdbc3 453372006798d121 dfe15b8acbd5bfab
+        e3be5fe2c876f2c2 8d4eef9d8bb35abc 8ebb23b39972e677 fbd1929952c9af8e a5b62bdad0265882
+        caa97cf5b3e5b59e b48739c73013ce6b ece10bca39e673b0 cc0d42d15adde1f6 5c9e8f1380f48e84
+        c4666847adfd4735 c76a7ee68a40170c 387d51fd03441d7c caaed7f71d6c298d 2bab9047b5ad4ac1
+        7b960bbbf4731f1a 37dbe6278cf80936 f0da394beb7e46b9 27733c7dc2f8721c cc14f901fc3593d5
+        0b77cab8555d5a6a f0fd00a3ce4f7629 4bfb1d6e21235a85 47d862143d136f36 4f49c06dd755e6c5
+        f75f871ce291fb5c 507492d5240931d5 51c8f746d560c2e0 285a66bfccf35e6d c56e2dc1c5cea08e
+        50303541d48d787c 9786fe87eef596b2 d13582ca33c8de1a c2afafe63632ab39 f4e94425cd03ad1a
+        688d62f7c29d7805 c397ddfe5561839b
     """.split(),
     "campaigns/hardening-only.toml": """
-        18a7e2a9b70b5961 279fe287ba4ebba4 722958dadc9827c1 8824d2daef5c1ee0 d3e468364384235a
-        d3fcf1531910f79e 92d671737d848531 390be2f1c98969a3 b6856fe504f5bc50
+        18514369a5d0f4d9 2cf64b11c0df7c8f 36b6b335c10e3115 fd70cbf9d3dd89a3 e116eccc2866cb7a
+        833295e6bd3d6259 56fb58f2f49bf6d8 e8fac1db00ab575e 32f37f0a9f8f9941
     """.split(),
     "campaigns/ni-y2o3-ods.toml": """
-        80fa14b440d46a6a 17a73cfb9d727d66 41aa260bb1c44e43 758f10f31ba99367 9efbf75d3de46b3a
-        574fa97291bff5b2
+        339c3a44f068442d 8df725d59cc9802d 0a23edd1d9e3fc74 481afd9cc695d1f2 da7fe400166c9ad1
+        21ee742ad0d56720
     """.split(),
     "campaigns/planetary-balls.toml": """
-        76391dabaa8dcd5e 2a50a2f66bf05756 9698c2d72208de58 60a28cc601676ae3 b16451a31a78038a
-        240f1631ffb3d29a 7ef78b004454d77f 220b497d19bae130 7cea042e1f409e22
+        91dd7a43af7dfc34 5b7e19d15698266c 14759e94e7584454 149c810d5c0abfde 86ff678ba2516772
+        5bc2b13a22dd659a 382a13f2596bee07 a277926bcc3aed02 88f584e32c589e72
     """.split(),
     "campaigns/smoke.toml": """
-        f92b697ca9dda2ea 2da427b570919ffb bc74b3b02cbb4258 3c2ea8e3a6ce33dd
+        b6323436aee4b288 f160bfbda0bd61ee 7cd170b3a05123ea 951aac124f7c0cf0
     """.split(),
 }
 

@@ -13,7 +13,7 @@ from sweep import estimate, execute, store
 from sweep.cli import app
 from sweep.cli import run as run_command
 
-TABLE_A1_SCENE = {  # the accuracy study's scene: Cu, SPEX preset, 3.9 m/s, 8 h, defaults
+TABLE_A1_SCENE = {  # the accuracy study's scene: Cu, SPEX preset, 8 h, defaults
     "milling_time": "8 h",
     "output_interval": "5 min",
     "effects": ["deformation", "hardening", "welding", "fracture", "lamellae"],
@@ -31,10 +31,13 @@ def sixteen_scenes(tmp_path):
 
 
 def test_the_estimate_is_within_a_factor_of_two_of_the_measured_times():
-    """README: 0.49 s with the compiled kernel and 4.6 s with the numpy one, measured."""
+    """README, "Accuracy and cost": the numpy kernel runs this scene in 1.4 s (measured; its
+    fragments' shares keep it off the compiled kernel)."""
     scene = build_scene(TABLE_A1_SCENE)
-    assert 0.49 / 2 < estimate.scene_seconds(scene) < 0.49 * 2
-    assert 4.6 / 2 < estimate.scene_seconds(scene.with_numerics(kernel="numpy")) < 4.6 * 2
+    assert estimate.scene_seconds(scene) == estimate.scene_seconds(
+        scene.with_numerics(kernel="numpy")
+    )
+    assert 1.4 / 2 < estimate.scene_seconds(scene.with_numerics(kernel="numpy")) < 1.4 * 2
 
 
 def test_a_campaign_beyond_the_limit_is_refused_before_a_scene_is_built(tmp_path, monkeypatch):

@@ -6,7 +6,8 @@ The scenes: every combination of effects the registry allows, for one species (C
 and isotropic impact angles on the fullest of them.  They run through the recording
 proxies of tests/support/recording.py.  The particles are coarse and the fracture
 toughness low so that fractures come within minutes, and oblique impacts are fixed at a
-small angle so that they still weld: every hook of every process runs.
+small angle so that they still weld, and the agent is a trace of a weak one: every hook of
+every process runs.
 """
 
 import itertools
@@ -38,6 +39,9 @@ READINGS = [
     if value != PHYSICS_DEFAULTS[name]
 ]
 KINDS = ("read", "write", "allocate", "property", "derive")
+#: A trace of a weak agent, its film spread thin, so that particles under it still weld
+#: and the fullest scenes run every merge hook.
+TRACE_OF_AGENT = {"agent": "methanol", "amount": "1e-5 wt%"}
 
 
 def _scene(powder, atmosphere, effects, mill=OBLIQUE, physics=None):
@@ -51,6 +55,7 @@ def _scene(powder, atmosphere, effects, mill=OBLIQUE, physics=None):
         mill=mill,
         numerics={"catch_probability": 0.5},
         physics=physics,
+        pca=TRACE_OF_AGENT if "pca" in effects else None,
     )
 
 

@@ -27,11 +27,11 @@ effects = ["deformation", "hardening", "welding", "fracture"]
 [scene.mill]
 preset = "spex-8000"
 impact_velocity_distribution = "fixed"
-
+{mill}
 [[scene.powder]]
 material = "Cu"
 particle_radius = "25 um"
-
+{powder}
 [scene.numerics]
 particles = {particles}
 """
@@ -40,9 +40,22 @@ DATA_SEED = 99  # the measurements' seed: not the campaign's
 DATA_REPLICATES = 6
 
 
-def write_campaign(folder: Path, name="tiny", milling_time="3 h", particles=256) -> Path:
+def write_campaign(
+    folder: Path, name="tiny", milling_time="3 h", particles=256, hardness_law=None, mill=None
+) -> Path:
+    """The campaign file; `hardness_law` and `mill` (field: TOML value) override the preset."""
     path = Path(folder) / f"{name}.toml"
-    path.write_text(CAMPAIGN.format(name=name, milling_time=milling_time, particles=particles))
+    law = f'hardness_law = "{hardness_law}"\n' if hardness_law else ""
+    mill_lines = "".join(f"{key} = {value}\n" for key, value in (mill or {}).items())
+    path.write_text(
+        CAMPAIGN.format(
+            name=name,
+            milling_time=milling_time,
+            particles=particles,
+            mill=mill_lines,
+            powder=law,
+        )
+    )
     return path
 
 

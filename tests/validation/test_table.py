@@ -3,9 +3,8 @@
 import re
 from pathlib import Path
 
-import test_validation
-
-README = Path(__file__).resolve().parents[2] / "README.md"
+HERE = Path(__file__).resolve().parent
+README = HERE.parents[1] / "README.md"
 
 
 def table_ids() -> list[str]:
@@ -14,8 +13,8 @@ def table_ids() -> list[str]:
 
 
 def validation_test_ids() -> list[str]:
-    names = [name for name in dir(test_validation) if re.match(r"test_v\d\d_", name)]
-    return sorted(f"V{name[6:8]}" for name in names)
+    source = (HERE / "test_validation.py").read_text()
+    return sorted(f"V{n}" for n in re.findall(r"^def test_v(\d\d)_", source, flags=re.MULTILINE))
 
 
 def test_every_row_of_the_table_is_a_test_and_every_test_a_row():
