@@ -1,6 +1,6 @@
 """What `masweep calibrate` costs: evaluations per second on the default scene.
 
-Two constants (powder.Cu.fracture_strain, powder.Cu.voce_strain) of the default campaign's
+Two constants (powder.Cu.fracture_strain, powder.Cu.cold_work_strain) of the default campaign's
 scene (campaigns/cu-spex.toml, 8 h at the default numerics) fitted on the local pool of two
 workers to data made by masweep at other values (another seed, 3 % noise): the acceptance
 case of the command ("a few minutes on two cores").  Reported: the wall time, the points
@@ -22,8 +22,8 @@ from model.engine import run_scene
 from sweep.calibration.calibrate import calibrate, prepare
 from sweep.campaign import base_scene, load_campaign
 
-TRUTH = {"powder.Cu.fracture_strain": 0.11, "powder.Cu.voce_strain": 3.5}
-FITS = ["powder.Cu.fracture_strain", "powder.Cu.voce_strain=2..8"]
+TRUTH = {"powder.Cu.fracture_strain": 0.11, "powder.Cu.cold_work_strain": 1.5}
+FITS = ["powder.Cu.fracture_strain", "powder.Cu.cold_work_strain=0.5..3"]
 WORKERS = 2
 TARGET_S = 300.0  # "a few minutes"
 
