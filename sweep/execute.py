@@ -50,8 +50,8 @@ from pathlib import Path
 
 from model.engine import run_scene
 from model.engine.engine import expected_cost
-from sweep import store
-from sweep.campaign import Campaign, SceneEntry
+from sweep import domain, store
+from sweep.campaign import Campaign
 from sweep.combine import write_campaign
 from sweep.index import write_index
 from sweep.store import SceneSummary, Store
@@ -308,13 +308,21 @@ class RunReport:
     def done(self) -> list[SceneSummary]:
         return [s for s in self.summaries.values() if s.status == "done"]
 
-    def domain_exits(self) -> list[tuple[SceneEntry, SceneSummary]]:
+    def domain_exits(self) -> list[domain.Exit]:
         """Scenes (in campaign order) with a domain validity counter above zero."""
-        return [
-            (entry, self.summaries[entry.id])
-            for entry in self.campaign.scenes
-            if entry.id in self.summaries and self.summaries[entry.id].domain_exits
-        ]
+        return domain_exits(self.campaign, self.summaries)
+
+
+def domain_exits(campaign: Campaign, summaries: dict[str, SceneSummary]) -> list[domain.Exit]:
+    return [
+        domain.Exit(
+            entry.id,
+            store.describe_entry(campaign, entry),
+            {v.name: v.value for v in summaries[entry.id].domain_exits},
+        )
+        for entry in campaign.scenes
+        if entry.id in summaries and summaries[entry.id].domain_exits
+    ]
 
 
 class _Progress:
@@ -449,6 +457,10 @@ def _execute(
     timings["combine"] = time.perf_counter() - clock
     for problem in problems:
         _log_if_possible(target, problem)
+    exits = domain_exits(campaign, summaries)
+    if exits:
+        listing = "\n".join(domain.full_lines(exits))
+        _log_if_possible(target, f"scenes that left the model's domain:\n{listing}")
     _log_if_possible(target, f"run finished: {len(done)} done, {len(summaries) - len(done)} failed")
     return RunReport(
         campaign,

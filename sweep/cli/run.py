@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 from rich.progress import TextColumn
 
-from sweep import estimate, execute, store
+from sweep import domain, estimate, execute, store
 from sweep.campaign import Campaign
 from sweep.cli.app import app
 from sweep.cli.errors import CampaignFile, Yes, fail, load_or_exit
@@ -165,10 +165,7 @@ def print_report(report: execute.RunReport, wall_time: float) -> None:
         )
     if report.failed:
         typer.echo(f"  tracebacks in {report.store.log_path}")
-    exits = report.domain_exits()
-    if exits:
-        typer.echo("Scenes that left the model's domain:")
-    for entry, summary in exits:
-        typer.echo(f"  {entry.id} ({store.describe_entry(campaign, entry)})")
-        for counter in summary.domain_exits:
-            typer.echo(f"    {counter.name} = {counter.value}: {counter.long_name}")
+    for line in domain.summary_lines(
+        report.domain_exits(), total, f"masweep status {report.store.root} --domain"
+    ):
+        typer.echo(line)

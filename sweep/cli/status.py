@@ -10,6 +10,7 @@ from typing import Annotated
 
 import typer
 
+from sweep import domain
 from sweep.cli.app import app
 from sweep.cli.errors import fail
 from sweep.index import read_index
@@ -27,8 +28,16 @@ def status(
     verify: Annotated[
         bool, typer.Option("--verify", help="Check every scene file's sha256, not only its size.")
     ] = False,
+    show_domain: Annotated[
+        bool,
+        typer.Option(
+            "--domain",
+            help="List every scene that left the model's domain, with its validity counters.",
+        ),
+    ] = False,
 ) -> None:
-    """Count a campaign's scenes done, failed and pending, and list the failures."""
+    """Count a campaign's scenes done, failed and pending, and list the failures (and, with
+    --domain, the scenes that left the model's domain)."""
     if not (folder / "index.csv").exists():
         fail(f"{folder}: no index.csv here; give the folder OUT/<campaign> of a run")
     try:
@@ -54,6 +63,13 @@ def status(
     )
     for note in notes:
         typer.echo(note)
+    exits = [e for row in rows if (e := domain.from_row(row, _labels(row))) is not None]
+    if show_domain:
+        typer.echo(f"  out of the model's domain: {len(exits)} of {plural(len(rows), 'scene')}")
+        for line in domain.full_lines(exits):
+            typer.echo(line)
+    elif exits:
+        typer.echo(f"  {len(exits)} out of the model's domain; --domain lists them")
     if any(note.startswith(("  damaged", "  missing")) for note in notes):
         typer.echo("  the next run recomputes the damaged and missing scenes")
     if any(note.startswith("  damaged") for note in notes):

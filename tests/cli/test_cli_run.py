@@ -35,16 +35,33 @@ def test_run_prints_a_summary_and_exits_0(tmp_path):
     assert "4 done (0 computed, 4 reused)" in again.stdout
 
 
-def test_run_lists_the_scenes_that_left_the_domain(tmp_path):
+def test_run_counts_the_scenes_that_left_the_domain_and_status_lists_them(tmp_path):
     base = {**BASE, "mill": {"coating_thickness": "10 um"}}
     campaign = make_campaign(tmp_path, {"mill.impact_velocity": ["2 m/s", "30 m/s"]}, base=base)
     result = invoke("run", campaign.path, "--out", tmp_path, "--scheduler", "synchronous")
     assert result.exit_code == 0, result.output
-    listing = result.stdout.split("Scenes that left the model's domain:")[1]
     fast = campaign.scenes[1]
-    assert f"{fast.id} (impact_velocity=30 m/s)" in listing
-    assert "validity_approach_reaches_coating = " in listing
-    assert "reached 95 % of the coating thickness" in listing  # the counter's long_name
+    # the run counts by reason, in a few lines, and says where the list is
+    summary = result.stdout.split("out of the model's domain: ")[1]
+    assert summary.startswith("1 of 2 scenes")
+    assert "approach_reaches_coating: particle-impacts whose approach" in summary
+    assert f"masweep status {tmp_path / 'tiny'} --domain" in summary
+    assert fast.id not in result.stdout  # no list of scenes on the terminal
+
+    listing = invoke("status", tmp_path / "tiny", "--domain")
+    assert listing.exit_code == 0, listing.output
+    assert "out of the model's domain: 1 of 2 scenes" in listing.stdout
+    assert f"{fast.id} (impact_velocity=30 m/s)" in listing.stdout
+    assert "validity_approach_reaches_coating = " in listing.stdout
+    assert "reached 95 % of the coating thickness" in listing.stdout  # the counter's long_name
+    assert campaign.scenes[0].id not in listing.stdout  # 2 m/s stays in the domain
+    assert (
+        "1 out of the model's domain; --domain lists them"
+        in invoke("status", tmp_path / "tiny").stdout
+    )
+
+    log = (tmp_path / "tiny" / "run.log").read_text()
+    assert f"{fast.id} (impact_velocity=30 m/s)" in log.split("left the model's domain")[1]
 
 
 def test_run_exits_1_when_a_scene_fails_and_says_which(tmp_path, monkeypatch):
@@ -343,3 +360,39 @@ def test_the_summary_of_one_scene_is_singular(tmp_path):
     assert "tiny: 1 scene, 1 done" in result.stdout
     assert "1 scene: 1 done" in invoke("status", tmp_path / "tiny").stdout
     assert "run: 1 scene to compute" in (tmp_path / "tiny" / "run.log").read_text()
+
+
+def test_the_default_campaign_summary_stays_short_however_many_scenes_leave_the_domain(
+    tmp_path, capsys
+):
+    """`make campaign` (cu-spex, 72 scenes): at most about 15 lines after the progress bar,
+    even if every scene raised every domain counter the model has."""
+    from sweep import domain
+    from sweep.campaign import load_campaign
+
+    campaign = load_campaign(REPO / "campaigns" / "cu-spex.toml")
+    flags = tuple(
+        store.Validity(name, 7, "domain", long_name)
+        for name, long_name in domain.DOMAIN_COUNTERS.items()
+    )
+    summaries = {
+        entry.id: store.SceneSummary(entry.id, "done", 0.5, validity=flags)
+        for entry in campaign.scenes
+    }
+    report = execute.RunReport(
+        campaign,
+        store.Store.for_campaign(tmp_path, campaign),
+        summaries,
+        reused=(),
+        computed=tuple(summaries),
+        campaign_file=None,
+    )
+    command.print_report(report, 40.0)
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) <= 15, "\n".join(lines)
+    assert f"72 of {len(campaign.scenes)} scenes" in lines[1]
+    assert domain.MEANING in lines[1]  # what the flags mean, once
+    # one line per reason, each naming its count of scenes
+    for name in domain.DOMAIN_COUNTERS:
+        assert sum(f"  72  {name.removeprefix('validity_')}:" in line for line in lines) == 1
+    assert "--domain" in lines[-1]
