@@ -25,6 +25,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from model.config import presets
 from model.config.errors import ParameterError, suggest
 from model.config.parameters import (
     MILL_FIELDS,
@@ -53,7 +54,8 @@ MAX_SCENES = 100_000
 
 
 class CampaignError(Exception):
-    """Bad campaign input.  str(error) is one line: '<file>: <key path>: <problem>'."""
+    """Bad campaign input.  str(error) is one line: "<file>: <key path>: <problem>" (for
+    CampaignProblems, one such line per problem)."""
 
     def __init__(self, file, path: str | None, problem: str):
         self.file = str(file)
@@ -131,17 +133,159 @@ _Point = tuple[tuple[_AxisSpec, int], ...]  # one sweep point: each axis with it
 
 
 def load_campaign(path, max_scenes: int | None = None) -> Campaign:
-    """The validated campaign; TooManyScenes if it has more than `max_scenes` scenes."""
+    """The validated campaign; TooManyScenes if it has more than `max_scenes` scenes.
+
+    Every problem is found in one call: one raises CampaignError, several CampaignProblems."""
     path = Path(path)
-    try:
-        return _load(path, max_scenes)
-    except ParameterError as error:
-        raise CampaignError(path, error.path, error.message) from None
-
-
-def _load(path: Path, max_scenes: int | None) -> Campaign:
     text = _read(path)
-    data = _parse_toml(text, path)
+    campaign, problems = _check(path, text, _parse_toml(text, path), max_scenes)
+    if not problems:
+        return campaign
+    raise problems[0] if len(problems) == 1 else CampaignProblems(problems)
+
+
+#: The most problems one check reports; the rest come after those are fixed.
+MAX_PROBLEMS = 50
+
+
+class CampaignProblems(CampaignError):
+    """Several problems of one campaign; str() is one line for each, '<file>: <key>: <problem>'."""
+
+    def __init__(self, problems: list[CampaignError]):
+        first = problems[0]
+        super().__init__(first.file, first.path, first.problem)
+        self.problems = problems
+        self.args = ("\n".join(str(problem) for problem in problems),)
+
+
+def _check(path: Path, text: str, data: dict, max_scenes) -> tuple[Campaign | None, list]:
+    """The campaign, or every problem found in it.
+
+    Each check raises at its first problem, so the campaign is checked again with the
+    offending key taken out (a bad value falls back to its default, a bad sweep axis is no
+    longer swept), until it passes or a problem cannot be taken out (a missing key, a fault
+    of a whole table).  A second problem at a key already reported comes from taking that
+    key out, and ends the search."""
+    data = copy.deepcopy(data)
+    problems: list[CampaignError] = []
+    renamed: dict[str, str] = {}  # a stand-in species' key path -> the one written
+    substituted: set[str] = set()
+    while len(problems) < MAX_PROBLEMS:
+        try:
+            campaign = _load(path, text, data, max_scenes)
+        except TooManyScenes as error:
+            return None, [*problems, error]
+        except ParameterError as error:
+            where = _renamed(error.path, renamed)
+            if any(problem.path == where for problem in problems):
+                # a required key taken out: a stand-in lets the rest be checked
+                if where in substituted or not _stand_in(data, where, renamed):
+                    break
+                substituted.add(where)
+                continue
+            problems.append(CampaignError(path, where, error.message))
+            if isinstance(error, _Duplicate) or not _take_out(data, error.path):
+                break  # taking out an axis of duplicates would only find its partner
+        else:
+            return (None, problems) if problems else (campaign, [])
+    return None, problems
+
+
+#: Stand-ins for required keys, so that the rest of a campaign can still be checked.
+_STAND_INS = {"campaign.name": "campaign", "scene.milling_time": "1 h"}
+
+
+def _renamed(key: str | None, renamed: dict[str, str]) -> str | None:
+    for stand_in, original in renamed.items():
+        if key is not None and (key == stand_in or key.startswith(stand_in + ".")):
+            return original + key[len(stand_in) :]
+    return key
+
+
+def _stand_in(data: dict, key: str, renamed: dict[str, str]) -> bool:
+    """Set a valid stand-in at a required key whose value was refused; False if none fits.
+    A species of unknown material stands in as a material preset listed nowhere else, its
+    key paths reported by its place in [[scene.powder]]."""
+    steps = _walk(data, [part for part in _INDEX.sub(r".[\1]", key).split(".") if part][:-1])
+    if key in _STAND_INS and steps:
+        _at(steps[-1])[key.rsplit(".", 1)[1]] = _STAND_INS[key]
+        return True
+    if not (key.startswith("scene.powder[") and key.endswith("].material") and steps):
+        return False
+    powder, index = steps[-1]
+    written = [e.get("material") for e in powder if isinstance(e, Mapping)]
+    unused = [name for name in presets.materials() if name not in written]
+    if not unused or not isinstance(powder[index], dict):
+        return False
+    powder[index]["material"] = unused[0]
+    renamed[f"scene.powder.{unused[0]}"] = f"scene.powder[{index}]"
+    return True
+
+
+_INDEX = re.compile(r"\[(\d+)\]")
+
+
+def _take_out(data: dict, key: str | None) -> bool:
+    """Remove the key a problem names from the campaign data (for a sweep value, its
+    axis); False if it names nothing that can go (a missing key, a whole table)."""
+    if not key or ("." not in key and "[" not in key):
+        return False  # "campaign", "scene", a TOML position: nothing to take out
+    steps = _walk(data, [part for part in _INDEX.sub(r".[\1]", key).split(".") if part])
+    if steps and isinstance(steps[-1][1], int) and not isinstance(_at(steps[-1]), Mapping):
+        steps = steps[:-1]  # a sweep value: its axis goes
+    if not steps or not isinstance(steps[-1][0], dict) or isinstance(steps[-1][1], int):
+        return False
+    table, name = steps[-1]
+    if len(table) == 1 and len(steps) > 1 and isinstance(steps[-2][1], int):
+        return False  # the last axis of a [[sweep.together]] table: it would be empty
+    del table[name]
+    return True
+
+
+def _at(step: tuple):
+    container, key = step
+    return container[key]
+
+
+def _walk(data, parts: list[str]) -> list[tuple]:
+    """The (container, key) steps a key path (dotted keys, [n] indices) takes through the
+    data; empty if it leads nowhere.  A quoted key may hold dots ("mill.impact_velocity"
+    under [sweep]), so the longest run of parts that is a key comes first; a powder
+    species is found by its material."""
+    steps, here, position = [], data, 0
+    while position < len(parts):
+        part = parts[position]
+        if isinstance(here, list):
+            if match := _INDEX.fullmatch(part):
+                index = int(match[1])
+            else:
+                index = next(
+                    (
+                        i
+                        for i, entry in enumerate(here)
+                        if isinstance(entry, Mapping) and entry.get("material") == part
+                    ),
+                    len(here),
+                )
+            if index >= len(here):
+                return []
+            steps.append((here, index))
+            here, position = here[index], position + 1
+        elif isinstance(here, Mapping):
+            for end in range(len(parts), position, -1):
+                name = ".".join(parts[position:end])
+                if name in here:
+                    steps.append((here, name))
+                    here, position = here[name], end
+                    break
+            else:
+                return []
+        else:
+            return []
+    return steps
+
+
+def _load(path: Path, text: str, data: dict, max_scenes: int | None) -> Campaign:
     _reject_unknown(data, TOP_KEYS, "")
     settings = _settings(data.get("campaign"))
     if "scene" not in data:
@@ -395,7 +539,7 @@ def _unknown_path(path: str, paths, species) -> str:
             return f"no species {parts[1]!r} in [[scene.powder]] (it lists {listed})" + suggest(
                 parts[1], species
             )
-    return "unknown scene field" + suggest(path, paths)
+    return "unknown scene field" + suggest(path, paths, everything="`masweep fields` lists them")
 
 
 def _reject_repeated_axes(groups) -> None:
@@ -521,8 +665,8 @@ def _locate(error: ParameterError, spec: Mapping, point: _Point, points, label: 
 def _fails_alike(spec: Mapping, point: _Point, error: ParameterError) -> bool:
     try:
         _build(_with_values(spec, point))
-    except ParameterError as other:
-        return (other.path, other.message) == (error.path, error.message)
+    except ParameterError:
+        return True  # so or otherwise: it does not show the problem to be this point's own
     return False
 
 
@@ -535,13 +679,17 @@ def _reject_duplicates(built) -> None:
                 raise _duplicate_error(point, earlier)
 
 
+class _Duplicate(ParameterError):
+    """Two sweep points that give one scene."""
+
+
 def _duplicate_error(point: _Point, earlier: _Point) -> ParameterError:
     differing = [(axis, i, j) for (axis, i), (_, j) in zip(point, earlier, strict=True) if i != j]
     # prefer an axis whose labels differ: within a together table some may repeat a value
     axis, i, j = next(
         (d for d in differing if _label(d[0].raw[d[1]]) != _label(d[0].raw[d[2]])), differing[0]
     )
-    return ParameterError(
+    return _Duplicate(
         f"{axis.key}[{i}]",
         f"{_label(axis.raw[i])!r} gives the same scene as "
         f"{_label(axis.raw[j])!r} ({axis.key}[{j}]); remove one",

@@ -12,7 +12,23 @@ class ParameterError(ValueError):
         self.message = message
 
 
-def suggest(name: str, candidates) -> str:
-    """' (did you mean X?)' for the nearest candidates, or '' if none is close."""
-    close = difflib.get_close_matches(str(name), [str(c) for c in candidates], n=2, cutoff=0.6)
-    return f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
+#: Up to this many valid names an unknown-name error lists them all; beyond, the nearest few.
+MAX_LISTED = 12
+NEAREST = 4
+
+
+def suggest(name, candidates, listing: bool = True, everything: str = "") -> str:
+    """What an unknown-name error adds: ' (did you mean X?)' for the nearest candidates,
+    then (with `listing`) the valid names, or when there are many the nearest few and
+    `everything` (where to see them all: "`masweep fields mill` lists them")."""
+    names = [str(c) for c in candidates]
+    close = difflib.get_close_matches(str(name), names, n=2, cutoff=0.6)
+    text = f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
+    if not listing or not names:
+        return text
+    if len(names) <= MAX_LISTED:
+        return f"{text}; valid: {', '.join(names)}"
+    if not close:
+        nearest = difflib.get_close_matches(str(name), names, n=NEAREST, cutoff=0)
+        text = f"; the nearest of {len(names)} valid names: {', '.join(nearest)}"
+    return f"{text}; {everything}" if everything else text

@@ -101,13 +101,9 @@ def _preset(name, path: str) -> dict:
     known = presets.mills()
     if name not in known:
         raise ParameterError(
-            f"{path}.preset", f"unknown mill preset {name!r}" + _valid(name, known)
+            f"{path}.preset", f"unknown mill preset {name!r}" + suggest(name, known)
         )
     return {key: entry.value for key, entry in known[name].items()}
-
-
-def _valid(name, known) -> str:
-    return suggest(name, known) or f" (valid: {', '.join(known)})"
 
 
 def _ball_material(values: dict, path: str) -> None:
@@ -121,7 +117,7 @@ def _ball_material(values: dict, path: str) -> None:
     known = presets.balls()
     if name not in known:
         raise ParameterError(
-            f"{path}.ball_material", f"unknown ball material {name!r}" + _valid(name, known)
+            f"{path}.ball_material", f"unknown ball material {name!r}" + suggest(name, known)
         )
     values.setdefault("ball_density", known[name]["density"].value)
     values.setdefault("media_hardness", known[name]["hardness"].value)

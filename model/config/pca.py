@@ -24,8 +24,7 @@ def resolve_pca(raw, path: str) -> dict | None:
     if not isinstance(name, str) or name not in known:
         raise ParameterError(
             f"{path}.agent",
-            f"unknown process control agent {name!r}"
-            + (suggest(name, known) or f" (valid: {', '.join(known)})"),
+            f"unknown process control agent {name!r}" + suggest(name, known),
         )
     if "amount" not in table:
         raise ParameterError(f"{path}.amount", "missing: the agent's mass fraction, e.g. '2 wt%'")

@@ -29,7 +29,7 @@ def convert_value(field_: Field, raw, path: str):
     value = snap_to_bounds(field_, value)
     problem = field_.check(value)
     if problem and field_.choices:
-        problem += suggest(value, field_.choices)
+        problem += suggest(value, field_.choices, listing=False)  # the check lists them
     if problem:
         raise ParameterError(path, f"{problem} (got {raw!r})")
     return value
@@ -65,4 +65,13 @@ def as_table(raw, path: str) -> Mapping:
 def reject_unknown(table: Mapping, allowed, path: str):
     for key in table:
         if key not in allowed:
-            raise ParameterError(f"{path}.{key}", "unknown key" + suggest(key, allowed))
+            raise ParameterError(
+                f"{path}.{key}", "unknown key" + suggest(key, allowed, everything=fields_hint(path))
+            )
+
+
+def fields_hint(path: str) -> str:
+    """Where to see every field a table may hold: `masweep fields <group>`."""
+    group = path.split(".")[1] if path.count(".") else ""
+    group = "species" if group == "powder" else group
+    return f"`masweep fields {group}` lists them all".replace("  ", " ")

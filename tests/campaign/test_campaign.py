@@ -364,7 +364,8 @@ def test_preset_names_must_be_text(tmp_path):
 def test_message_stays_on_one_line_with_a_newline_in_a_key(tmp_path):
     assert (
         error(tmp_path, campaign='"se\\ned" = 1')
-        == r"campaign.se\ned: unknown key (did you mean 'seed'?)"
+        == r"campaign.se\ned: unknown key (did you mean 'seed'?); valid: name, seed, "
+        "description, replicates, common_random_numbers"
     )
 
 
@@ -397,12 +398,12 @@ def test_shipped_campaigns_validate(path):
 
 def test_default_campaign_sweeps_around_table_a1():
     campaign = load_campaign(CAMPAIGNS / "cu-spex.toml")
-    assert len(campaign.scenes) == 48
+    assert len(campaign.scenes) == 72
     assert {a.path: a.values for a in campaign.axes} == {
         "mill.impact_velocity": (2.0, 3.0, 3.9, 5.0),
         "mill.ball_radius": (0.0024, 0.0048),
         "mill.coating_thickness": (5e-5, 1e-4, 2e-4),
-        "powder.Cu.hardness_law": ("ludwik", "voce"),
+        "powder.Cu.hardness_law": ("hall_petch", "voce", "ludwik"),
     }
     scene = campaign.scenes[0].scene
     assert scene.effects == ("deformation", "hardening", "welding", "fracture")

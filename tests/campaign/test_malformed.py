@@ -1,8 +1,10 @@
-"""Every file in tests/malformed/ is refused by every campaign command, in one line, cleanly.
+"""Every file in tests/malformed/ is refused by every campaign command, one line a problem,
+cleanly.
 
-Each file begins `# expect: <fragment>`; the command must exit 2 with one line on stderr
-naming the file and holding the fragment, print no traceback and write nothing.  To hold
-another command to the same contract, add its arguments to COMMANDS.
+Each file begins with one `# expect: <fragment>` line for each of its problems, in the order
+reported; the command must exit 2 with exactly that many lines on stderr, each naming the
+file and holding its fragment, print no traceback and write nothing.  To hold another
+command to the same contract, add its arguments to COMMANDS.
 """
 
 import subprocess
@@ -20,18 +22,26 @@ COMMANDS = [["validate"], ["expand"], ["expand", "--json"], ["run"]]
 EXPECT = "# expect: "
 
 
-def expected_fragment(path: Path) -> str:
-    first_line = path.read_text(encoding="utf-8").splitlines()[0]
-    assert first_line.startswith(EXPECT), f"{path.name} must begin with '{EXPECT}<fragment>'"
-    return first_line.removeprefix(EXPECT)
+def expected_fragments(path: Path) -> list[str]:
+    lines = path.read_text(encoding="utf-8").splitlines()
+    assert lines[0].startswith(EXPECT), f"{path.name} must begin with '{EXPECT}<fragment>'"
+    fragments = []
+    for line in lines:
+        if not line.startswith(EXPECT):
+            break
+        fragments.append(line.removeprefix(EXPECT))
+    return fragments
 
 
 def assert_refused(stderr: str, stdout: str, code: int, path: Path) -> None:
     assert code == 2, stderr
     assert stdout == ""
-    assert stderr.endswith("\n") and stderr.count("\n") == 1, f"not one line: {stderr!r}"
-    assert path.name in stderr
-    assert expected_fragment(path) in stderr
+    fragments = expected_fragments(path)
+    lines = stderr.splitlines()
+    assert stderr.endswith("\n") and len(lines) == len(fragments), f"not one a problem: {stderr!r}"
+    for line, fragment in zip(lines, fragments, strict=True):
+        assert line.startswith(f"{path}: "), line  # names the file
+        assert fragment in line
     assert "Traceback" not in stderr
 
 
