@@ -9,6 +9,7 @@ from sweep.cli import (  # noqa: F401  (importing registers the commands)
     calibrate,
     collision,
     effects,
+    fields,
     mill,
     plot,
     run,
