@@ -105,7 +105,7 @@ class Campaign:
     common_random_numbers: bool
     text: str  # the campaign file's source
     axes: tuple[Axis, ...]
-    zipped: bool  # True when any [[sweep.together]] exists: scenes lie along a `scene` dimension
+    zipped: bool  # True when any [[sweep.together]] exists: its axes share one dimension
     scenes: tuple[SceneEntry, ...]
 
 

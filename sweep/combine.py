@@ -16,7 +16,7 @@ from model.config.parameters import (
     SCENE_FIELDS,
     SPECIES_FIELDS,
 )
-from sweep.campaign import Axis, Campaign, SceneEntry
+from sweep.campaign import Axis, Campaign
 from sweep.store import (
     ENGINE_DIMS,
     SceneSummary,
@@ -42,13 +42,11 @@ class Layout:
 
 
 def layout(campaign: Campaign) -> Layout:
-    """Factorial: one dimension per axis; zipped: one `scene` dimension; then `replicate`."""
+    """One dimension per factorial axis and one per [[sweep.together]] table (`together_dim`),
+    in the order of the file; then `replicate`."""
     replicates = sorted({entry.replicate for entry in campaign.scenes})
     with_replicates = campaign.replicates > 1
-    if campaign.zipped:
-        dims, shape, coords, point = _zipped_layout(campaign)
-    else:
-        dims, shape, coords, point = _factorial_layout(campaign)
+    dims, shape, coords, point = _sweep_layout(campaign)
     if with_replicates:
         dims, shape = (*dims, "replicate"), (*shape, len(replicates))
         coords["replicate"] = (
@@ -68,46 +66,52 @@ def layout(campaign: Campaign) -> Layout:
     return Layout(dims, shape, coords, positions)
 
 
-def _factorial_layout(campaign: Campaign):
-    axes = campaign.axes
+def together_dim(campaign: Campaign, group: int) -> str:
+    """The dimension of a [[sweep.together]] table: `together`, or `together_<n>` (its place
+    among the tables) when there are several."""
+    groups = {axis.group for axis in campaign.axes if axis.group is not None}
+    return "together" if len(groups) == 1 else f"together_{group}"
+
+
+def sweep_groups(campaign: Campaign) -> dict[str, tuple[Axis, ...]]:
+    """Each sweep dimension with the axes that lie along it (one, or a together table's)."""
+    groups: dict[str, tuple[Axis, ...]] = {}
+    for axis in campaign.axes:
+        dim = axis.name if axis.group is None else together_dim(campaign, axis.group)
+        groups[dim] = (*groups.get(dim, ()), axis)
+    return groups
+
+
+def _sweep_layout(campaign: Campaign):
+    groups = sweep_groups(campaign)
     coords = {}
-    for axis in axes:
-        coords[axis.name] = (axis.name, _axis_values(axis), axis_attrs(axis))
-        coords[f"{axis.name}_label"] = (
-            axis.name,
-            np.array(axis.labels, dtype=str),
-            _label_attrs(axis),
+    for dim, axes in groups.items():
+        if len(axes) > 1 or axes[0].group is not None:
+            size = len(axes[0].values)
+            coords[dim] = (dim, np.arange(size), {"long_name": _together_long_name(axes)})
+        for axis in axes:
+            coords[axis.name] = (dim, _axis_values(axis), axis_attrs(axis))
+            coords[f"{axis.name}_label"] = (
+                dim,
+                np.array(axis.labels, dtype=str),
+                _label_attrs(axis),
+            )
+
+    def point(entry):
+        return tuple(
+            next(
+                i
+                for i in range(len(axes[0].values))
+                if all(axis.values[i] == entry.coords[axis.name] for axis in axes)
+            )
+            for axes in groups.values()
         )
 
-    def point(entry):
-        return tuple(axis.values.index(entry.coords[axis.name]) for axis in axes)
-
-    return tuple(a.name for a in axes), tuple(len(a.values) for a in axes), coords, point
+    return tuple(groups), tuple(len(axes[0].values) for axes in groups.values()), coords, point
 
 
-def _zipped_layout(campaign: Campaign):
-    axes = campaign.axes
-
-    def key(entry):
-        return tuple(entry.coords[a.name] for a in axes)
-
-    points: dict[tuple, SceneEntry] = {}  # each point of the sweep: its first entry
-    for entry in campaign.scenes:
-        points.setdefault(key(entry), entry)
-    order = {point: i for i, point in enumerate(points)}
-    coords = {
-        "scene": ("scene", np.arange(len(points)), {"long_name": "scene (point of the sweep)"})
-    }
-    for axis in axes:
-        values = [entry.coords[axis.name] for entry in points.values()]
-        labels = [entry.labels[axis.name] for entry in points.values()]
-        coords[axis.name] = ("scene", _as_array(values, axis), axis_attrs(axis))
-        coords[f"{axis.name}_label"] = ("scene", np.array(labels, dtype=str), _label_attrs(axis))
-
-    def point(entry):
-        return (order[key(entry)],)
-
-    return ("scene",), (len(points),), coords, point
+def _together_long_name(axes: tuple[Axis, ...]) -> str:
+    return f"point of a [[sweep.together]] table ({', '.join(a.name for a in axes)} together)"
 
 
 def _axis_values(axis: Axis) -> np.ndarray:
@@ -242,11 +246,16 @@ def campaign_attrs(campaign: Campaign, sweep_dims: tuple[str, ...]) -> dict:
 
 
 def open_campaign(out_dir) -> xr.Dataset:
-    """The combined dataset of a campaign, in memory: pass OUT/<campaign> or its campaign.nc."""
+    """The combined dataset of a campaign, in memory: pass OUT/<campaign> or its campaign.nc.
+
+    Indexed for selection by label as well as by SI value (sweep.selection.index_labels):
+    `ds.sel(ball_radius_label="2.4 mm")`, `ds.sel(ball_radius=0.0024)`."""
+    from sweep.selection import index_labels
+
     path = Path(out_dir)
     if path.is_dir():
         path = path / "campaign.nc"
-    return load_netcdf(path)
+    return index_labels(load_netcdf(path))
 
 
 def final(da: xr.DataArray) -> xr.DataArray:

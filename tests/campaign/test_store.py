@@ -198,16 +198,16 @@ def test_zipped_campaign_with_swept_times_and_effects_aligns_with_nan(tmp_path):
     )
     report = run(campaign, tmp_path)
     ds = open_campaign(report.store.campaign_path)
-    assert list(ds["d50"].dims) == ["scene", "time"]
+    assert list(ds["d50"].dims) == ["together", "time"]
     assert ds["time"].values.tolist() == [0.0, 60.0, 120.0, 180.0, 240.0, 300.0]
     assert ds["milling_time"].values.tolist() == [180.0, 300.0]
     assert ds["effects"].values.tolist() == [WITH_FRACTURE, WITHOUT_FRACTURE]
     assert ds["scene_id"].values.tolist() == [entry.id for entry in campaign.scenes]
-    short = ds["d50"].isel(scene=0).values
+    short = ds["d50"].isel(together=0).values
     assert np.isfinite(short[:4]).all() and np.isnan(short[4:]).all()
-    assert np.isfinite(ds["d50"].isel(scene=1).values).all()
+    assert np.isfinite(ds["d50"].isel(together=1).values).all()
     fracture = ds["validity_below_comminution_limit"]  # only the fracture effect counts it
-    assert fracture.dtype == np.float64 and np.isnan(fracture.isel(scene=1).values).all()
+    assert fracture.dtype == np.float64 and np.isnan(fracture.isel(together=1).values).all()
     assert final(ds["d50"]).values.tolist() == [short[3], ds["d50"].values[1, -1]]
 
 
