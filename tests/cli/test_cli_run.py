@@ -194,7 +194,7 @@ def test_show_rejects_a_file_that_is_not_netcdf(tmp_path):
 def test_plot_writes_figures_and_prints_their_paths(finished_run, tmp_path):
     result = invoke("plot", finished_run / "campaign.nc", "--out", tmp_path / "figures")
     assert result.exit_code == 0, result.output
-    paths = [Path(line) for line in result.stdout.split()]
+    paths = [Path(line.split("  ")[0]) for line in result.stdout.splitlines()]
     assert {p.name for p in paths} == {
         "campaign_d50.png",
         "campaign_hardness_mean.png",
@@ -204,7 +204,7 @@ def test_plot_writes_figures_and_prints_their_paths(finished_run, tmp_path):
     assert all(p.stat().st_size > 1000 and p.read_bytes()[:4] == b"\x89PNG" for p in paths)
     scene = next((finished_run / "scenes").glob("*.nc"))
     result = invoke("plot", scene)
-    assert result.exit_code == 0 and len(result.stdout.split()) == 3
+    assert result.exit_code == 0 and len(result.stdout.splitlines()) == 3
 
 
 # --- bad output folders and a full disk -----------------------------------------------------
