@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: test test-slow bench lint clean accuracy campaign
+.PHONY: test test-slow bench lint clean accuracy campaign notebook
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -27,6 +27,12 @@ accuracy: $(STAMP)
 
 campaign: $(STAMP)
 	$(BIN)/masweep run campaigns/cu-spex.toml
+
+# JupyterLab on 127.0.0.1 with its login token (printed), on the exploration notebook; the
+# [notebook] extra is installed on first use.
+notebook: $(STAMP)
+	$(BIN)/python -c "import jupyterlab" 2>/dev/null || $(BIN)/python -m pip install --quiet -e '.[notebook]'
+	$(BIN)/jupyter lab --ServerApp.ip=127.0.0.1 --notebook-dir=. notebooks/explore-campaign.ipynb
 
 lint: $(STAMP)
 	$(BIN)/ruff check model sweep tests benchmarks

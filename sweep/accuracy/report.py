@@ -236,10 +236,25 @@ def markdown(ds: xr.Dataset) -> str:
         "",
         *_crn_lines(ds),
         "",
-        f"Study: {ds.attrs['engine_runs']} engine runs in {ds.attrs['study_wall_time_s']:.0f} s "
+        f"Study: {run_count(ds)} in {seconds(ds.attrs['study_wall_time_s'])} "
         f"({ds.attrs.get('machine', 'machine not recorded')}).",
     ]
     return "\n".join(lines) + "\n"
+
+
+def run_count(ds: xr.Dataset) -> str:
+    """'54 runs (46 of the engine; 8 repeated an earlier one)': the progress bar counts the
+    runs asked for, the engine runs each distinct scene once."""
+    requested, engine = ds.attrs.get("requested_runs"), ds.attrs["engine_runs"]
+    if requested is None or requested == engine:
+        return f"{engine} engine runs"
+    return (
+        f"{requested} runs ({engine} of the engine; {requested - engine} repeated an earlier one)"
+    )
+
+
+def seconds(value: float) -> str:
+    return f"{value:.1f} s" if value < 10 else f"{value:.0f} s"
 
 
 def write_outputs(ds: xr.Dataset, out: Path) -> list[Path]:

@@ -39,7 +39,8 @@ class Runner:
 
     def __init__(self, observer: Observer):
         self.observer = observer
-        self.engine_runs = 0
+        self.engine_runs = 0  # runs of the engine
+        self.requested = 0  # runs asked for: a repeat of an earlier run reuses its result
         self.units: dict[str, str] = {}  # quantity -> units, as the engine gives them
         self.done: dict[str, tuple[xr.Dataset, float]] = {}
         self.measured: dict[str, Measurement] = {}
@@ -48,6 +49,7 @@ class Runner:
         key = scene.digest()
         if key not in self.done:
             self.done[key] = self.timed(scene)
+        self.requested += 1
         self.observer.advance(1)
         return self.done[key]
 
@@ -58,9 +60,11 @@ class Runner:
         """One untimed warm-up, then one timed run per replicate (shared between rows)."""
         key = scene.with_random(replicate=0).digest()
         if key in self.measured:
+            self.requested += 1 + len(replicates)
             self.observer.advance(1 + len(replicates))
             return self.measured[key]
         warmup = self.timed(scene.with_random(replicate=replicates[0]))[1]
+        self.requested += 1
         self.observer.advance(1)
         runs = [self.run(scene.with_random(replicate=r)) for r in replicates]
         self.measured[key] = Measurement(
@@ -134,6 +138,7 @@ def run_study(plan: Plan, observer: Observer | None = None) -> xr.Dataset:
     ds["reference_bias_estimate"] = reference_bias_estimate(ds, [knob for knob, _ in plan.knobs])
     ds.attrs["study_wall_time_s"] = time.perf_counter() - start
     ds.attrs["engine_runs"] = study.runner.engine_runs
+    ds.attrs["requested_runs"] = study.runner.requested
     ds.attrs["machine"] = _machine_note(load_at_start)
     return ds
 

@@ -17,7 +17,7 @@ from sweep.accuracy.plan import (
     plan_study,
     select_scene,
 )
-from sweep.accuracy.report import write_outputs
+from sweep.accuracy.report import run_count, seconds, write_outputs
 from sweep.accuracy.study import Observer, run_study
 from sweep.cli.app import app
 from sweep.cli.errors import CampaignFile, fail, load_or_exit
@@ -46,7 +46,7 @@ def accuracy(
         typer.Option(
             "--scene",
             help="Scene id from the campaign's expansion (`masweep expand`); default: "
-            "the base scene, the [scene] table without the sweep.",
+            "the base scene, the \\[scene] table without the sweep.",
         ),
     ] = None,
     out: Annotated[
@@ -77,7 +77,4 @@ def accuracy(
         ds = run_study(plan, bar)
     for path in write_outputs(ds, out):
         typer.echo(str(path))
-    typer.echo(
-        f"{plan.campaign}: {ds.attrs['engine_runs']} engine runs in "
-        f"{ds.attrs['study_wall_time_s']:.0f} s"
-    )
+    typer.echo(f"{plan.campaign}: {run_count(ds)} in {seconds(ds.attrs['study_wall_time_s'])}")

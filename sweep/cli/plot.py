@@ -23,22 +23,27 @@ def plot(
         list[str] | None,
         typer.Option(
             "--sel",
+            metavar="AXIS=VALUE",
             help="Hold an axis at a value: AXIS=VALUE, the value as written in the campaign "
             "('2.4 mm'), in other units ('0.24 cm') or in SI (0.0024); repeatable.",
             show_default=False,
         ),
     ] = None,
     facet: Annotated[
-        str | None, typer.Option(help="The axis with one panel per value.", show_default=False)
+        str | None,
+        typer.Option(metavar="AXIS", help="The axis with one panel per value.", show_default=False),
     ] = None,
     color: Annotated[
         str | None,
-        typer.Option(help="The axis with one line colour per value.", show_default=False),
+        typer.Option(
+            metavar="AXIS", help="The axis with one line colour per value.", show_default=False
+        ),
     ] = None,
     var: Annotated[
         list[str] | None,
         typer.Option(
             "--var",
+            metavar="NAME",
             help=f"A variable to plot against time; repeatable (default: {', '.join(HEADLINE)}).",
             show_default=False,
         ),
@@ -46,10 +51,11 @@ def plot(
 ) -> None:
     """PNG figures of variables against milling time: one line colour per value of one axis,
     one panel per value of another, every other axis held at the campaign's base scene (the
-    [scene] table; the nearest swept value where it is not on the axis) or at --sel.
+    \\[scene] table; the nearest swept value where it is not on the axis) or at --sel.
 
-    Titles name what is held; out-of-domain scenes are dashed; replicates are a band.  With
-    two free axes, also a map of the final d50.  Prints each file and its title.
+    Titles name what is held; out-of-domain scenes are dashed; replicates are a band.
+
+    With two free axes, also a map of the final d50.  Prints each file and its title.
     """
     import matplotlib
 

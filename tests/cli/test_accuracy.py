@@ -12,6 +12,7 @@ from sweep.accuracy import plan as study_plan
 from sweep.accuracy import statistics, study
 from sweep.campaign import load_campaign
 from sweep.cli import app
+from sweep.store import load_netcdf
 
 TINY = """\
 [campaign]
@@ -95,6 +96,18 @@ def test_command_writes_the_three_outputs(quick_run):
     for name in ("accuracy.nc", "accuracy.md", "accuracy.png"):
         assert str(out / name) in result.stdout
     assert (out / "accuracy.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_run_count_matches_the_progress_bar_and_names_the_reused_runs(quick_run):
+    result, out = quick_run
+    ds = load_netcdf(out / "accuracy.nc")
+    requested, engine = int(ds.attrs["requested_runs"]), int(ds.attrs["engine_runs"])
+    # the progress bar ends at the runs asked for; repeats reuse a run, so fewer ran
+    assert f"{requested}/{requested}" in result.stderr
+    assert engine < requested
+    line = result.stdout.splitlines()[-1]
+    assert f": {requested} runs ({engine} of the engine; {requested - engine} repeated" in line
+    assert not line.endswith(" in 0 s")  # a quick study takes seconds, shown with a decimal
 
 
 def test_netcdf_has_the_documented_variables_with_units_and_long_names(quick_run):

@@ -37,3 +37,11 @@ def test_the_notebook_runs_on_the_smoke_campaign(tmp_path, monkeypatch):
         if "image/png" in output.get("data", {})
     ]
     assert len(images) >= 4  # one scene, two sweeps and the final-size map
+    texts = [
+        output.get("text", "")
+        for cell in notebook.cells
+        if cell.cell_type == "code"
+        for output in cell.outputs
+    ]
+    assert "impact_velocity (along impact_velocity): 2 m/s, 3.9 m/s" in "".join(texts)
+    assert not any("np.str_" in text or "array(" in text for text in texts)  # clean labels
