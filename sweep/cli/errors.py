@@ -1,4 +1,5 @@
-"""How every command reports bad input: one line on stderr and exit status 2, no traceback.
+"""How every command reports bad input: one line on stderr per problem and exit status 2, no
+traceback.
 
 Exit codes: 0 success; 1 some scene failed; 2 bad input (campaign file, options, output
 folder, unreachable scheduler); 130 interrupted.
@@ -31,7 +32,7 @@ def fail(message: str, code: int = EXIT_INVALID) -> NoReturn:
 
 
 def load_or_exit(path: Path, yes: bool = False) -> Campaign:
-    """The validated campaign, or its one-line error on stderr and exit status 2.
+    """The validated campaign, or one line on stderr for each of its problems and exit status 2.
 
     Without `yes`, one of more than MAX_SCENES scenes is refused before it is expanded.
     """
