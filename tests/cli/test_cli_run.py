@@ -115,14 +115,17 @@ def test_a_second_run_on_a_busy_campaign_folder_exits_2(tmp_path):
     assert result.exit_code == 2 and "another masweep run is using" in result.stderr
 
 
-def test_a_bad_campaign_is_one_line_exit_2_and_creates_nothing(tmp_path):
+def test_a_bad_campaign_is_one_line_a_problem_exit_2_and_creates_nothing(tmp_path):
     """(The corpus in tests/campaign/malformed/ holds `run` to this too: tests/campaign/test_malformed.py.)"""
     path = tmp_path / "bad.toml"
     path.write_text('[campaign]\nname = "bad"\n[scene]\nmilling_time = "5 parsecs"\n')
     result = invoke("run", path, "--out", tmp_path / "out")
     assert result.exit_code == 2
-    assert result.stderr.startswith(f"{path}: scene.milling_time: ")
-    assert result.stderr.count("\n") == 1 and result.stdout == ""
+    # two problems, both reported: the unit of the milling time and the missing powder
+    first, second = result.stderr.splitlines()
+    assert first.startswith(f"{path}: scene.milling_time: ")
+    assert second == f"{path}: scene.powder: missing: list at least one [[scene.powder]] species"
+    assert result.stdout == ""
     assert not (tmp_path / "out").exists()
 
 
