@@ -398,7 +398,7 @@ def test_shipped_campaigns_validate(path):
 
 def test_default_campaign_sweeps_around_table_a1():
     campaign = load_campaign(CAMPAIGNS / "cu-spex.toml")
-    assert len(campaign.scenes) == 72
+    assert len(campaign.scenes) == 4 * 2 * 3 * 3
     assert {a.path: a.values for a in campaign.axes} == {
         "mill.impact_velocity": (2.0, 3.0, 3.9, 5.0),
         "mill.ball_radius": (0.0024, 0.0048),
