@@ -364,7 +364,8 @@ def test_preset_names_must_be_text(tmp_path):
 def test_message_stays_on_one_line_with_a_newline_in_a_key(tmp_path):
     assert (
         error(tmp_path, campaign='"se\\ned" = 1')
-        == r"campaign.se\ned: unknown key (did you mean 'seed'?)"
+        == r"campaign.se\ned: unknown key (did you mean 'seed'?); valid: name, seed, "
+        "description, replicates, common_random_numbers"
     )
 
 
