@@ -6,7 +6,7 @@ from model.physics.mills.charge import ball_mass
 from model.physics.mills.speeds import caught_speed_atoms, mean_square_speed_factor, reduced_mass
 from model.processes.base import Var
 from model.processes.common import radius
-from model.processes.weighted import weighted_mean, weighted_quantiles
+from model.processes.weighted import Sorted, weighted_mean, weighted_quantiles
 
 #: Fixed log-spaced diameter bins, 10 per decade from 10 nm to 10 mm, so that the size
 #: distributions of all scenes of a campaign share one coordinate.
@@ -107,10 +107,8 @@ def species_mass(engine) -> np.ndarray:
 def record_core(engine, out, k) -> None:
     pop = engine.pop
     held = pop.held_volume()
-    diameter = 2.0 * radius(pop.volume)
-    out["d10"][k], out["d50"][k], out["d90"][k] = weighted_quantiles(
-        diameter, held, [0.1, 0.5, 0.9]
-    )
+    sizes = Sorted(2.0 * radius(pop.volume), held)  # one sort: size quantiles and distribution
+    out["d10"][k], out["d50"][k], out["d90"][k] = sizes.quantiles([0.1, 0.5, 0.9])
     hardness = pop["hardness"]
     out["hardness_mean"][k] = weighted_mean(hardness, held)
     out["hardness_p10"][k], out["hardness_p50"][k], out["hardness_p90"][k] = weighted_quantiles(
@@ -119,12 +117,7 @@ def record_core(engine, out, k) -> None:
     out["shape_factor_mean"][k] = weighted_mean(pop["shape"], held)
     out["particles_per_kg"][k] = pop.weight * pop.n / engine.scene.mill.powder_charge
     out["mass"][k] = species_mass(engine)
-    histogram, _ = np.histogram(
-        np.clip(diameter, SIZE_BIN_EDGES[0], SIZE_BIN_EDGES[-1] * (1 - 1e-12)),
-        bins=SIZE_BIN_EDGES,
-        weights=held,
-    )
-    out["size_distribution"][k] = histogram / np.sum(held)
+    out["size_distribution"][k] = sizes.histogram(SIZE_BIN_EDGES) / sizes.cumulative[-1]
     out["impacts_per_particle"][k] = engine.impacts_per_particle
     out["impact_interval"][k] = 1.0 / engine.catch_rate(engine.coating_hardness())
     if engine.species > 1:

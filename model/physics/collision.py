@@ -27,6 +27,8 @@ from model.physics.contact import (
 
 #: C of Eq. A2 at nu = 1/2 (plastic incompressibility): 3C^2 = 1.33 and C^2 = 0.44 of Eqs. 7-8.
 PLASTIC_COMPLIANCE_RATIO = 2.0 / 3.0
+#: Below it a tangent is 0 to every digit of the results, and its square would underflow.
+TANGENT_FLOOR = 1e-150
 
 
 def compliance_ratio(poisson_ratio):
@@ -66,8 +68,7 @@ def effective_tangent(impact_angle, C=PLASTIC_COMPLIANCE_RATIO, friction=np.inf)
     """
     theta = np.clip(np.asarray(impact_angle, dtype=float), 0.0, np.pi / 2)
     tangent = np.minimum(np.sin(theta) / np.cos(theta), friction / C)
-    # Below 1e-150 the tangent is 0 to every digit of the results, and its square would underflow.
-    return np.where(tangent < 1e-150, 0.0, tangent)
+    return np.where(tangent < TANGENT_FLOOR, 0.0, tangent)
 
 
 def normal_stress(r, contact_radius, normal):

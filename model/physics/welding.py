@@ -16,11 +16,23 @@ from model.physics.bounds import Clamped
 from model.physics.collision import PLASTIC_COMPLIANCE_RATIO, obliquity
 
 MATCHING_CONSTANT = 0.75
+#: A bared fraction at or below this is the rounding error of a surface recomputed unchanged
+#: (a brittle or unstrained particle): no metal is bared.
+EXPOSED_ROUNDING = 1e-12
 
 
 def exposed_fraction(area_before, area_after):
     """Delta S / S_f = (S_f - S_i) / S_f: metal bared by growth of the surface (oxide area fixed)."""
     return np.maximum(area_after - area_before, 0.0) / area_after
+
+
+def beyond_rounding(fraction):
+    """A bared fraction, with rounding errors (at most EXPOSED_ROUNDING) taken as none.
+
+    Eq. 10 divides by the bared fraction and the weld criteria ask whether there is any:
+    one rounding error must not count as bared metal.
+    """
+    return np.where(fraction > EXPOSED_ROUNDING, fraction, 0.0)
 
 
 def dispersoid_area_fraction(count, dispersoid_radius, plastic_radius):

@@ -10,6 +10,7 @@ this is the paper's Delta S / S_f, accumulated over impacts as Eq. 10 describes.
 import numpy as np
 
 from model.physics.geometry import surface_area
+from model.physics.welding import beyond_rounding
 from model.processes.base import Process
 from model.processes.common import radius
 
@@ -34,8 +35,8 @@ class SurfaceExposure(Process):
         ctx.values["exposure_before"] = before  # Z_(i-1) of Eq. 10
         # "impact": the surface before this impact counts as covered (Section V's S_i).
         carried = before if self.mode != "impact" else 0.0
-        pop["exposed_fraction"][slots] = np.clip(
-            1.0 - (1.0 - carried) * pop["surface_area"][slots] / area, 0.0, 1.0
+        pop["exposed_fraction"][slots] = beyond_rounding(
+            np.clip(1.0 - (1.0 - carried) * pop["surface_area"][slots] / area, 0.0, 1.0)
         )
         pop["surface_area"][slots] = area
 

@@ -2,20 +2,49 @@
 
 import numpy as np
 
+#: Values closer than this (relative) are equal to rounding: ties.
+TIE = 1e-12
+
+
+class Sorted:
+    """Values in ascending order with their weights, for quantiles and histograms from one sort.
+
+    Values equal to rounding are ordered by weight: the midpoint rule below depends on the
+    order of tied values of unequal weight, and rounding (or a particle's place in the
+    arrays) must not decide it.  numpy's default (SIMD quick) sort, five times faster here
+    than a stable one, sorts the values and, where there are ties, a key of tie group and
+    weight.
+    """
+
+    def __init__(self, values, weights):
+        order = np.argsort(values)
+        v = values[order]
+        tied = np.diff(v) <= TIE * np.abs(v[1:])
+        if np.any(tied):
+            group = np.concatenate(([0.0], np.cumsum(~tied)))
+            w = weights[order]
+            # group + weight / (1.01 max): one float that orders by group, then weight
+            order = order[np.argsort(group + w / (1.01 * np.max(w)))]
+            v = values[order]
+        self.values, self.weights = v, weights[order]
+        self.cumulative = np.cumsum(self.weights)
+
+    def quantiles(self, quantiles) -> np.ndarray:
+        """Weighted quantiles, by the midpoint rule on the sorted values."""
+        midpoints = (self.cumulative - 0.5 * self.weights) / self.cumulative[-1]
+        return np.interp(quantiles, midpoints, self.values)
+
+    def histogram(self, edges) -> np.ndarray:
+        """Weight in each bin [e_i, e_i+1) of ascending `edges`, values below the first edge
+        counted in the first bin and values from the last edge on in the last."""
+        below = np.searchsorted(self.values, edges[1:-1], "left")
+        cumulative = np.concatenate(([0.0], self.cumulative))
+        return np.diff(cumulative[np.concatenate(([0], below, [len(self.values)]))])
+
 
 def weighted_quantiles(values, weights, quantiles) -> np.ndarray:
-    """Quantiles of `values` weighted by `weights` (midpoint rule on the sorted values).
-
-    numpy's default (SIMD quick) sort, five times faster here than a stable one; equal
-    values may then come in another order, which moves a quantile only where it falls
-    between the last of a run of equal values and the next value.
-    """
-    order = np.argsort(values)
-    v, w = values[order], weights[order]
-    cumulative = np.cumsum(w)
-    total = cumulative[-1]
-    midpoints = (cumulative - 0.5 * w) / total
-    return np.interp(quantiles, midpoints, v)
+    """Quantiles of `values` weighted by `weights` (midpoint rule on the sorted values)."""
+    return Sorted(values, weights).quantiles(quantiles)
 
 
 def weighted_mean(values, weights) -> float:

@@ -16,39 +16,39 @@ from sweep.campaign import load_campaign
 
 ROOT = Path(__file__).resolve().parents[2]
 
-#: Computed at MODEL_VERSION below (0.3.0: the mill derived from its knobs, issue 12).
-PINNED_VERSION = "0.3.0"
+#: Computed at MODEL_VERSION below (0.4.0: multi-species and every effect on the compiled kernel, issue 15).
+PINNED_VERSION = "0.4.0"
 #: In the order `masweep expand` lists the scenes; whitespace-separated.
 IDS = {
     "campaigns/cu-nb-attritor.toml": """
-        65ac4ec3b54990b0 409f334c4c851257 c78c46ccf6e4f4d7
+        daadf4016db0b5ed 1fe22f593ec7037f f37b487da2ae7bba
     """.split(),
     "campaigns/cu-spex.toml": """
-        2616221b343a2726 d91b23ec120ed59c ba5013a1d44dde7b 8db84cbc8908213d 138e8e440a4028eb
-        0fdc39348a3e52c5 95cf8ffc01442de8 d3eb42519e65ae76 623818fce48a070a 4edb580a8afd5f76
-        740f9e8022be89f4 d1e98b8de91b5919 98d7a3de68f11732 75206ed98c5ac28c b6fc502ea1b96cb7
-        d3c9e8923a3b6f42 161a210b62e83856 96dd621d4f6522eb 4a1c3b17d4be1c98 5e0e6539c6a72ccc
-        16548ceb7a12530d 9ca64ef6cb7d9e1a fd3688915eabbc31 36299c62dd54f070 96f8a3450bed7c85
-        e15ddca8b595d613 f784412c6f39207e 864c8570ecc4450d eb388f02f19c70cf 9f1d5256386daf69
-        7ed74f79e1f6324d fbd3bad9b9af4628 b4bb29a7523bdd1e f547c4c8f909e1d0 813374fbcbed4d32
-        592665fd3968f5d3 2014e9cb816b0b0e 5c206fe54be19051 c697f09298fd91c7 8cfac6a596539115
-        6444d69a3a086190 c7814e05294dbcf7 7577e4c1f511b45a c7c4a0a14f9c1083 07927c37031414cb
-        bae122d4c70225ba d6639a0b11eefd17 18bf75b3bf6f2cb2
+        5764a6d9590f1f14 0864eac69c646b6c 2fd419614557dabe 4b140dd0df9c4200 0d808e9c91b6946b
+        3b67c1fa74d9c25f 276823b210d1b998 8f7ba0e92b198310 cdfe171b570ebb78 33038214c4ac77d1
+        ca00c965a71d916f 7894668eff0f862b 1a21d81bebc9d097 4027489396af0410 e631ff0664e42b97
+        79b3fd1ae7c36eeb 1b5676045cc5c00e c07bc64ecba1a4d3 4e6974bba71dc4cd 76e2328fe7cef26c
+        a2e32fa260f88c25 7b991f3c3f7a3f8b 963d0700e9b424b3 1f3c4cc2df4a6268 b03e3e82ff24c042
+        e0c4eff1c61dd01d 73a2e583ee220ccb 129161e3052a0551 843f68873d9d3b0f e07316f80f706f11
+        d62cc7a446fe1af6 b0c886016c29ab9b 2f9366b2442664f2 2248296991984f19 fcda217ae90ab4f9
+        d32167d55c5baaec 35623b1d240fdbb6 d4120bdbc65ac09f 4c9ca18b11cbe441 4e13571ec4710f1a
+        47a7625f3f6392ba b2517afc3c913452 b366f07abf5fcfb3 3192f9ddef1ba76f 9fd46861fd56d8e3
+        db6a43edcadc5006 586abebb73f38864 569c87a6b8e1f919
     """.split(),
     "campaigns/hardening-only.toml": """
-        18a7e2a9b70b5961 279fe287ba4ebba4 722958dadc9827c1 8824d2daef5c1ee0 d3e468364384235a
-        d3fcf1531910f79e 92d671737d848531 390be2f1c98969a3 b6856fe504f5bc50
+        cd39b507ab2ac87a f3cfde8d494c94f9 41ee6dd0635ee2b8 29c8415bd9196dd9 a82eb8e2a3687ebf
+        1f0852a43de229af 604b6ce357fc6396 74197cce3bcfda15 268e4917a9a25b0e
     """.split(),
     "campaigns/ni-y2o3-ods.toml": """
-        80fa14b440d46a6a 17a73cfb9d727d66 41aa260bb1c44e43 758f10f31ba99367 9efbf75d3de46b3a
-        574fa97291bff5b2
+        69e41651c39a8815 8247ecee8e5601b6 d9e9f3783b2b7c16 9ad599ed11d984e1 df21192bcbb8ae5b
+        66639607c526b4cb
     """.split(),
     "campaigns/planetary-balls.toml": """
-        76391dabaa8dcd5e 2a50a2f66bf05756 9698c2d72208de58 60a28cc601676ae3 b16451a31a78038a
-        240f1631ffb3d29a 7ef78b004454d77f 220b497d19bae130 7cea042e1f409e22
+        f5efdbf1677c043e 1b31ca47f2701f37 f2be664ff87e6f8e 95d3470721d3c70d b6bfebf375730f1a
+        ec9a32cb9271f669 ed7fb96da08a9149 450a44c5df2ffda7 6565998f7951c779
     """.split(),
     "campaigns/smoke.toml": """
-        f92b697ca9dda2ea 2da427b570919ffb bc74b3b02cbb4258 3c2ea8e3a6ce33dd
+        f2a44d6e0e6a6bf8 b2273f0f264328b6 4045b90fb0b73a78 cf5fb0bcdee1ab3d
     """.split(),
 }
 

@@ -1,11 +1,20 @@
-"""The compiled kernel (model/engine/compiled/kernel.c) against the numpy engine it mirrors.
+"""The compiled kernel (model/engine/compiled/kernel.c) against the numpy processes it mirrors.
 
-Both kernels draw the same random numbers in the same order, so for every supported
-scene they must take the same steps, make the same weld and fracture decisions and end
-with the same population, equal to rounding (the C maths is libmvec's, not numpy's).
+The numpy processes (model/processes) are the physics' one authoritative statement; kernel.c
+is the fast path, and these tests hold it to them.  Both kernels draw the same random
+numbers in the same order, so for every scene they must take the same steps, make the same
+weld, encapsulation and fracture decisions and end with the same population, equal to
+rounding (the C maths is libmvec's, not numpy's).
+
+Every combination of effects the registry allows is run, each with one, two or three
+species, the hardness laws and the readings of [scene.physics] taken in turn, and the
+mill's spreads of speeds and angles among them (`mirror_cases`); the slow run takes every
+effect combination with every number of species.
 """
 
 import concurrent.futures
+import itertools
+import types
 import warnings
 
 import numpy as np
@@ -16,7 +25,7 @@ from support.scenes import species
 
 from model.config.errors import ParameterError
 from model.config.parameters import PHYSICS_DEFAULTS
-from model.effects import EFFECTS
+from model.effects import EFFECTS, check_effects
 from model.engine import Engine
 from model.engine.compiled import build, gate, stepper
 from model.engine.compiled.stepper import failure
@@ -25,31 +34,7 @@ from model.engine.engine import choose_kernel
 FIVE = ("deformation", "hardening", "welding", "fracture", "lamellae")
 RTOL = 1e-9  # rounding differences carried through a few hundred steps stay far below this
 ATOL_FRACTION = 1e-12  # for fractions in [0, 1], where 0 may come out as one rounding error
-
-
-def scene(
-    effects=FIVE,
-    material="Cu",
-    law="voce",
-    time="30 min",
-    particles=256,
-    mill=None,
-    base_mill=scenes.TABLE_A1_MILL,
-    **physics,
-):
-    """One species of 25 um in the SPEX mill (Table A1 unless `base_mill` is {}), records
-    every 5 min, seed 3."""
-    return scenes.scene(
-        species(material, "25 um", hardness_law=law),
-        time=time,
-        interval="5 min",
-        effects=effects,
-        particles=particles,
-        seed=3,
-        mill=mill or {"preset": "spex-8000"},
-        base_mill=base_mill,
-        physics=physics,
-    )
+LAWS = [law for law, on in gate.HARDNESS_LAWS.items() if on]
 
 
 def run(s, kernel):
@@ -73,68 +58,230 @@ def assert_same_run(s):
     for name, var in ds_a.data_vars.items():
         atol = ATOL_FRACTION if var.attrs["units"] == "1" else 0.0
         np.testing.assert_allclose(ds_b[name], var, rtol=RTOL, atol=atol, err_msg=name)
-    return a, b
+    return a, ds_a
 
 
-def test_the_library_builds_and_loads():
-    assert stepper.library() is not None, stepper.failure()
+# --- every combination the registry allows ---------------------------------------------------
 
 
-def test_loading_it_keeps_subnormal_numbers():
-    """-ffast-math at link time would set flush-to-zero for the whole process."""
-    stepper.library()
-    tiny = np.array([np.finfo(float).smallest_subnormal])
-    assert (tiny * 2.0)[0] > 0.0
-    assert np.finfo(float).tiny / 4.0 > 0.0
+def effect_combinations() -> list[tuple[str, ...]]:
+    """Every set of effects check_effects accepts (in air, with a dispersoid species), each
+    in registry order: what a scene may name."""
+    others = [name for name in EFFECTS if name != "deformation"]
+    air = types.SimpleNamespace(atmosphere="air", powder=[types.SimpleNamespace(dispersoid=True)])
+    valid = []
+    for r in range(len(others) + 1):
+        for chosen in itertools.combinations(others, r):
+            try:
+                scene = types.SimpleNamespace(**vars(air), effects=("deformation", *chosen))
+                valid.append(check_effects(scene))
+            except ParameterError:
+                continue
+    return valid
+
+
+#: The powders by number of species: a ductile metal; a metal with a hard, brittle
+#: dispersoid (encapsulation); two ductile metals with the dispersoid.
+POWDERS = {
+    1: ("Cu",),
+    2: ("Ni", "Y2O3"),
+    3: ("Cu", "Nb", "Y2O3"),
+}
+RADII = {"Cu": "25 um", "Ni": "25 um", "Nb": "20 um", "Y2O3": "5 um"}
+FRACTIONS = {1: (1.0,), 2: (0.9, 0.1), 3: (0.6, 0.3, 0.1)}
+#: The mill's spreads, taken in turn: Table A1's fixed speed, the shaker's and the granular
+#: gas's spread of speeds.
+MILLS = (
+    ({}, scenes.TABLE_A1_MILL),
+    ({"preset": "spex-8000"}, {}),
+    ({"impact_velocity_distribution": "granular"}, scenes.TABLE_A1_MILL),
+)
+#: Impact angles when `impact_angle` is on, taken in turn: isotropic (few welds) and fixed
+#: near head-on (welds and tangential forces both).
+ANGLES = (
+    {"impact_angle_distribution": "isotropic"},
+    {"impact_angle_distribution": "fixed", "impact_angle": "0.02 deg"},
+)
+#: The choices of [scene.physics] the kernel implements.
+READINGS = {
+    option: [v for v, on in values.items() if on] for option, values in gate.READINGS.items()
+}
+
+
+def mirror_scene(index: int, effects, count: int, particles: int = 64, impacts: float = 30):
+    """Case `index`: the effects with `count` species, milled for `impacts` initial impact
+    intervals; the laws, readings, mill and angles each take the next of their values with
+    the index, so that every value appears."""
+    turn = index // len(POWDERS)  # the cases of one number of species take values in turn
+    names = POWDERS[count]
+    if "dispersoids" in effects and count == 1:
+        names = ("Y2O3",)  # the one species must be the dispersoid
+    powder = [
+        species(name, RADII[name], fraction, hardness_law=LAWS[(turn + s) % len(LAWS)])
+        for s, (name, fraction) in enumerate(zip(names, FRACTIONS[count], strict=True))
+    ]
+    physics = {
+        option: values[(turn // (k + 1)) % len(values)]
+        for k, (option, values) in enumerate(READINGS.items())
+    }
+    mill, base_mill = MILLS[turn % len(MILLS)]
+    if "impact_angle" in effects:
+        mill = {**mill, **ANGLES[(turn // len(MILLS)) % len(ANGLES)]}
+
+    def milled(seconds: float):
+        return scenes.scene(
+            *powder,
+            time=f"{seconds!r} s",
+            interval=f"{seconds / 4!r} s",
+            effects=effects,
+            particles=particles,
+            seed=index,
+            atmosphere="air" if "reoxidation" in effects or index % 2 else "argon",
+            mill=mill,
+            base_mill=base_mill,
+            physics=physics,
+        )
+
+    engine = Engine(milled(1.0))
+    return milled(impacts / float(engine.catch_rate(engine.coating_hardness())))
+
+
+COMBINATIONS = effect_combinations()
+
+
+def test_the_combinations_are_those_the_registry_allows():
+    """200 of the 2^8 subsets of the other effects with deformation: the rest lack a weld
+    mechanism for reoxidation, dispersoids or lamellae."""
+    assert len(COMBINATIONS) == 2 * 2 * 2 * (1 + 3 * 2**3)  # hardening, fracture, angle
+    assert all(gate.EFFECTS[name] for effects in COMBINATIONS for name in effects)
 
 
 @pytest.mark.parametrize(
-    "effects",
-    [
-        ("deformation",),
-        ("deformation", "hardening"),
-        ("deformation", "hardening", "welding"),
-        ("deformation", "hardening", "fracture"),
-        ("deformation", "welding", "fracture"),
-        FIVE,
-    ],
-    ids="+".join,
+    ("index", "effects"),
+    list(enumerate(COMBINATIONS)),
+    ids=["+".join(e[1:]) or "deformation" for e in COMBINATIONS],
 )
-def test_every_supported_combination_of_effects_matches_numpy(effects):
-    a, _ = assert_same_run(scene(effects))
-    assert a.particle_impacts > 10_000
+def test_every_combination_of_effects_matches_numpy(index, effects):
+    count = 1 + index % len(POWDERS)
+    engine, _ = assert_same_run(mirror_scene(index, effects, count))
+    assert engine.particle_impacts > 10 * engine.target  # at least ten impacts a particle
 
 
-@pytest.mark.parametrize("law", [law for law, on in gate.HARDNESS_LAWS.items() if on])
-def test_every_hardness_law_matches_numpy(law):
-    assert_same_run(scene(law=law))
-
-
+@pytest.mark.slow
+@pytest.mark.parametrize("count", list(POWDERS))
 @pytest.mark.parametrize(
-    "option, reading",
-    [  # every reading the gate marks implemented, other than the defaults
-        (option, reading)
-        for option, readings in gate.READINGS.items()
-        for reading, on in readings.items()
-        if on and reading != PHYSICS_DEFAULTS[option]
-    ],
+    ("index", "effects"),
+    list(enumerate(COMBINATIONS)),
+    ids=["+".join(e[1:]) or "deformation" for e in COMBINATIONS],
 )
-def test_every_alternative_reading_matches_numpy(option, reading):
-    assert_same_run(scene(**{option: reading}))
+def test_every_combination_of_effects_and_species_matches_numpy_longer(index, effects, count):
+    assert_same_run(mirror_scene(index, effects, count, particles=256, impacts=100))
 
 
-def test_a_brittle_species_matches_numpy():
-    a, _ = assert_same_run(scene(("deformation", "hardening", "welding", "fracture"), "Y2O3"))
+def test_the_cases_take_every_law_reading_mill_and_angle():
+    """Across the cases each value appears with each number of species."""
+    seen = set()
+    for index, effects in enumerate(COMBINATIONS):
+        s = mirror_scene(index, effects, 1 + index % len(POWDERS))
+        count = len(s.powder)
+        seen |= {("law", count, p.hardness_law) for p in s.powder}
+        seen |= {("reading", count, option, s.physics[option]) for option in READINGS}
+        seen.add(("speeds", count, s.mill.impact_velocity_distribution))
+        if s.has("impact_angle"):
+            seen.add(("angles", count, s.mill.impact_angle_distribution))
+    for count in POWDERS:
+        assert {("law", count, law) for law in LAWS} <= seen
+        for option, values in READINGS.items():
+            assert {("reading", count, option, v) for v in values} <= seen
+        assert {("speeds", count, v) for v in ("fixed", "shaker", "granular")} <= seen
+        assert {("angles", count, v) for v in ("isotropic", "fixed")} <= seen
+
+
+# --- the events, and the populations they change ----------------------------------------------
+
+
+def events(ds) -> dict:
+    """Welds, encapsulations and fractures per kilogram over the run (their rates summed)."""
+    step = float(ds.time[1] - ds.time[0])
+    return {
+        name: float(ds[f"{name}_rate"].sum()) * step
+        for name in ("weld", "encapsulation", "fracture")
+        if f"{name}_rate" in ds
+    }
+
+
+#: Every effect but the angle (which suppresses welding, docs/model.md 4.12).
+HEAD_ON = [name for name in EFFECTS if name != "impact_angle"]
+
+
+def in_air(*powder, effects=HEAD_ON, time="20 min", particles=128, seed=3):
+    """A scene in air in Table A1's mill, recorded every 5 min."""
+    return scenes.scene(
+        *powder,
+        time=time,
+        interval="5 min",
+        effects=effects,
+        particles=particles,
+        seed=seed,
+        atmosphere="air",
+    )
+
+
+def test_the_mirrored_events_happen_on_both_kernels():
+    """A scene with every effect but the angle welds, encapsulates, fractures, re-covers bared
+    metal and is blocked by dispersoids, and the kernels agree on all of it."""
+    powder = (species(n, RADII[n], f) for n, f in zip(POWDERS[3], FRACTIONS[3], strict=True))
+    engine, ds = assert_same_run(in_air(*powder, time="40 min", particles=256, seed=5))
+    assert all(value > 0 for value in events(ds).values()), events(ds)
+    assert engine.counters["validity_oxide_exceeds_exposure"] > 0
+    assert float(ds.composite_fraction[-1]) > 0.5
+
+
+def test_a_brittle_species_alone_matches_numpy():
+    s = scenes.scene(
+        species("Y2O3", "25 um"),
+        time="30 min",
+        interval="5 min",
+        effects=("deformation", "hardening", "welding", "fracture"),
+        particles=256,
+        seed=3,
+    )
+    a, _ = assert_same_run(s)
     assert a.props["ductile"][0] == 0.0
+
+
+def one_species(effects=FIVE, time="30 min", **physics):
+    return scenes.scene(
+        species("Cu", "25 um", hardness_law="voce"),
+        time=time,
+        interval="5 min",
+        effects=effects,
+        particles=256,
+        seed=3,
+        mill={"preset": "spex-8000"},
+        physics=physics,
+    )
 
 
 def test_both_ways_of_rescaling_the_population_match_numpy():
     """Welding alone halves the count until every particle is split; fracture alone doubles
-    it until neighbours merge (with an odd count, three at once)."""
-    shrinking, _ = assert_same_run(scene(("deformation", "hardening", "welding"), time="1 h"))
-    assert shrinking.pop.weight < Engine(scene()).pop.weight  # split: weight halved
-    growing, _ = assert_same_run(scene(("deformation", "hardening", "fracture"), time="2 h"))
-    assert growing.pop.weight > Engine(scene()).pop.weight  # merged: weight doubled
+    it until neighbours merge (with an odd count, three at once): for two species, ordered
+    by main species and volume."""
+    start = Engine(one_species()).pop.weight
+    shrinking, _ = assert_same_run(one_species(("deformation", "hardening", "welding"), "1 h"))
+    assert shrinking.pop.weight < start  # split: weight halved
+    growing, _ = assert_same_run(one_species(("deformation", "hardening", "fracture"), "2 h"))
+    assert growing.pop.weight > start  # merged: weight doubled
+    two = scenes.scene(
+        *scenes.NI_Y2O3,
+        time="2 h",
+        interval="30 min",
+        effects=("deformation", "hardening", "fracture"),
+        particles=256,
+        seed=3,
+    )
+    merged, _ = assert_same_run(two)
+    assert merged.pop.weight > Engine(two).pop.weight
 
 
 @pytest.mark.parametrize(
@@ -151,18 +298,31 @@ def test_a_spread_of_impact_speeds_matches_numpy(mill, base_mill):
     draws matter: the same scene at the mean speed throughout ends elsewhere."""
     base = scenes.TABLE_A1_MILL if base_mill is None else base_mill
     physics = {"weld_region": "plastic_zone"} if base_mill is None else {}
-    s = scene(mill=mill, base_mill=base, **physics)
+
+    def scene(**changes):
+        return scenes.scene(
+            species("Cu", "25 um", hardness_law="voce"),
+            time="30 min",
+            interval="5 min",
+            effects=FIVE,
+            particles=256,
+            seed=3,
+            mill={**mill, **changes},
+            base_mill=base,
+            physics=physics,
+        )
+
+    s = scene()
     assert s.mill.impact_velocity_distribution != "fixed"
     assert_same_run(s)
     _, spread = run(s, "compiled")
-    fixed = scene(mill={**mill, "impact_velocity_distribution": "fixed"}, base_mill=base, **physics)
-    _, at_the_mean = run(fixed, "compiled")
+    _, at_the_mean = run(scene(impact_velocity_distribution="fixed"), "compiled")
     assert not np.allclose(spread["hardness_mean"], at_the_mean["hardness_mean"], rtol=1e-6)
 
 
 def test_the_generic_bit_generator_path_matches_the_inline_pcg64():
     """Any bit generator other than PCG64 goes through numpy's function pointers."""
-    s = scene()
+    s = mirror_scene(7, tuple(EFFECTS), 3)
     engine = Engine(s.with_numerics(kernel="compiled"))
     engine.stepper.params.pcg64 = 0
     generic = engine.run()
@@ -171,7 +331,7 @@ def test_the_generic_bit_generator_path_matches_the_inline_pcg64():
 
 def test_same_scene_and_seed_give_identical_output_in_concurrent_threads():
     """The kernel keeps no global state and releases the GIL: threads cannot interfere."""
-    s = scene().with_numerics(kernel="compiled")
+    s = mirror_scene(11, tuple(EFFECTS), 2).with_numerics(kernel="compiled")
     alone = Engine(s).run()
     with concurrent.futures.ThreadPoolExecutor(2) as pool:
         together = list(pool.map(lambda _: Engine(s).run(), range(4)))
@@ -179,18 +339,19 @@ def test_same_scene_and_seed_give_identical_output_in_concurrent_threads():
         xr.testing.assert_identical(ds, alone)
 
 
-@pytest.mark.parametrize("off", ["hardening", "welding", "fracture", "lamellae"])
+@pytest.mark.parametrize("off", ["hardening", "welding", "fracture", "lamellae", "reoxidation"])
 def test_an_effect_that_is_off_has_no_state_for_the_kernel(off):
     """The kernel receives NULL for the arrays of an effect that is off: touching one would
     crash the process, so a finished run shows its code did not run."""
-    effects = [e for e in FIVE if e != off and not (off == "welding" and e == "lamellae")]
-    engine = Engine(scene(effects).with_numerics(kernel="compiled"))
+    effects = [e for e in HEAD_ON if e != off and not (off == "welding" and e == "lamellae")]
+    engine = Engine(in_air(*scenes.NI_Y2O3, effects=effects).with_numerics(kernel="compiled"))
     ds = engine.run()
     state = {
         "hardening": ["species_strain"],
-        "welding": ["surface_area", "exposed_fraction"],
+        "welding": [],  # encapsulation still needs the surface
         "fracture": ["formation_strain"],
         "lamellae": ["layers"],
+        "reoxidation": ["last_impact_time"],
     }[off]
     for name in state:
         assert name not in engine.pop
@@ -200,28 +361,26 @@ def test_an_effect_that_is_off_has_no_state_for_the_kernel(off):
         assert name.split()[0] not in ds
 
 
-def test_auto_chooses_numpy_where_the_kernel_does_not_apply():
-    two_species = scenes.scene(
-        species("Cu", "25 um", 0.5),
-        species("Nb", "25 um", 0.5),
-        time="5 min",
-        interval="5 min",
-        effects=["deformation", "hardening"],
-        mill={"preset": "spex-8000"},
-        seed=0,
-    )
-    assert Engine(two_species).run().attrs["kernel"] == "numpy"
-    assert Engine(scene(time="5 min")).run().attrs["kernel"] == "compiled"
+def test_one_species_has_no_composition_for_the_kernel():
+    engine = Engine(one_species(time="5 min").with_numerics(kernel="compiled"))
+    engine.run()
+    assert "composition" not in engine.pop and engine.stepper.pop.composition is None
 
 
-def test_compiled_on_a_scene_it_cannot_run_is_a_parameter_error():
+def test_auto_chooses_the_compiled_kernel_for_every_shipped_kind_of_scene():
+    two_species = scenes.scene(*scenes.CU_NB, time="5 min", interval="5 min", seed=0)
+    assert Engine(two_species).run().attrs["kernel"] == "compiled"
+    assert Engine(one_species(time="5 min")).run().attrs["kernel"] == "compiled"
+
+
+def test_compiled_on_a_scene_it_cannot_run_is_a_parameter_error(monkeypatch):
+    monkeypatch.setitem(gate.EFFECTS, "reoxidation", False)
     with pytest.raises(ParameterError, match=r"numerics\.kernel.*'reoxidation'"):
         scenes.scene(
             time="5 min",
             interval="5 min",
             atmosphere="air",
             effects=["deformation", "welding", "reoxidation"],
-            mill={"preset": "spex-8000"},
             numerics={"kernel": "compiled"},
         )
 
@@ -230,10 +389,38 @@ def test_without_a_compiler_auto_warns_and_uses_numpy(monkeypatch):
     monkeypatch.setattr(stepper, "_library", None)
     monkeypatch.setattr(stepper, "_failure", None)
     monkeypatch.setattr(build, "compiler", lambda: None)
+    s = one_species()
     with pytest.warns(RuntimeWarning, match="no C compiler"):
-        assert choose_kernel(scene()) == ("numpy", "the C kernel is unavailable: " + failure())
+        assert choose_kernel(s) == ("numpy", "the C kernel is unavailable: " + failure())
     with pytest.raises(RuntimeError, match="unavailable: no C compiler"):
-        choose_kernel(scene().with_numerics(kernel="compiled"))
+        choose_kernel(s.with_numerics(kernel="compiled"))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        assert choose_kernel(scene().with_numerics(kernel="numpy"))[0] == "numpy"
+        assert choose_kernel(s.with_numerics(kernel="numpy"))[0] == "numpy"
+
+
+def test_the_library_builds_and_loads():
+    assert stepper.library() is not None, stepper.failure()
+
+
+def test_loading_it_keeps_subnormal_numbers():
+    """-ffast-math at link time would set flush-to-zero for the whole process."""
+    stepper.library()
+    tiny = np.array([np.finfo(float).smallest_subnormal])
+    assert (tiny * 2.0)[0] > 0.0
+    assert np.finfo(float).tiny / 4.0 > 0.0
+
+
+@pytest.mark.parametrize(
+    "option, reading",
+    [  # every reading the gate marks implemented, other than the defaults, on one species
+        (option, reading)
+        for option, values in READINGS.items()
+        for reading in values
+        if reading != PHYSICS_DEFAULTS[option]
+    ],
+)
+def test_every_alternative_reading_matches_numpy_at_length(option, reading):
+    """Each alternative reading on its own over 30 minutes of the shaker (the cases above
+    take them in combination, over minutes)."""
+    assert_same_run(one_species(**{option: reading}))

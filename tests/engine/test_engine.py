@@ -148,6 +148,8 @@ def test_effects_come_out_in_registry_order():
 # --- an effect that is off allocates nothing, runs nothing, outputs nothing -------------------
 
 HOOKS = ("allocate", "impact", "merge", "split", "record")
+#: The hooks are the numpy kernel's: these scenes run on it.
+NUMPY = {"particles": 64, "numerics": {"kernel": "numpy"}}
 
 
 def _forbid(monkeypatch, cls):
@@ -178,7 +180,7 @@ def test_a_process_whose_effects_are_off_is_never_called(monkeypatch, cls):
         )
     ]
     _forbid(monkeypatch, cls)
-    engine = Engine(scene(NI_Y2O3, effects=kept, atmosphere="air", time="6 min", particles=64))
+    engine = Engine(scene(NI_Y2O3, effects=kept, atmosphere="air", time="6 min", **NUMPY))
     ds = engine.run()
     for name in cls.state:
         assert name not in engine.pop, f"{cls.__name__} state {name} allocated"
@@ -195,9 +197,7 @@ def test_the_forbidding_patch_fires_when_the_effect_is_on(monkeypatch, cls):
     """Proves the test above would catch a call: with the effect on, the patched hook runs."""
     _forbid(monkeypatch, cls)
     with pytest.raises(AssertionError, match="ran although"):
-        Engine(
-            scene(NI_Y2O3, effects=ALL_EFFECTS, atmosphere="air", time="6 min", particles=64)
-        ).run()
+        Engine(scene(NI_Y2O3, effects=ALL_EFFECTS, atmosphere="air", time="6 min", **NUMPY)).run()
 
 
 def test_encapsulation_code_is_not_called_for_welding_alone(monkeypatch):
@@ -205,12 +205,12 @@ def test_encapsulation_code_is_not_called_for_welding_alone(monkeypatch):
         raise AssertionError("A-B-A code ran without the encapsulation effect")
 
     monkeypatch.setattr(ColdWelding, "_encapsulation_pairs", refuse)
-    ds = run_scene(
-        scene(CU_NB, effects=("deformation", "hardening", "welding", "fracture"), time="6 min")
-    )
+    welding = ("deformation", "hardening", "welding", "fracture")
+    ds = run_scene(scene(CU_NB, effects=welding, time="6 min", **NUMPY))
     assert "encapsulation_rate" not in ds and "weld_rate" in ds
+    encapsulation = ("deformation", "hardening", "encapsulation")
     with pytest.raises(AssertionError, match="A-B-A code ran"):
-        run_scene(scene(CU_NB, effects=("deformation", "hardening", "encapsulation"), time="6 min"))
+        run_scene(scene(CU_NB, effects=encapsulation, time="6 min", **NUMPY))
 
 
 # --- the cheap path ---------------------------------------------------------------------------

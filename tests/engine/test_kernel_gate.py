@@ -126,15 +126,25 @@ def test_a_new_number_of_the_physics_is_a_gap_and_runs_on_numpy(monkeypatch):
     )
 
 
+FIVE = ["deformation", "hardening", "welding", "fracture", "lamellae"]
+
+
+def _with_requirements(effect: str) -> list[str]:
+    """`effect` with what it requires (lamellae, reoxidation, dispersoids: a weld mechanism)."""
+    needs = ["welding"] if effect in ("lamellae", "reoxidation", "dispersoids") else []
+    return list(dict.fromkeys(["deformation", *needs, effect]))
+
+
 # --- what the table says, the gate does ------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", [name for name, on in gate.EFFECTS.items() if not on])
-def test_an_effect_kernel_c_lacks_runs_on_numpy_with_the_reason(name):
+@pytest.mark.parametrize("name", [name for name in gate.EFFECTS if name != "deformation"])
+def test_an_effect_kernel_c_lacks_runs_on_numpy_with_the_reason(name, monkeypatch):
+    monkeypatch.setitem(gate.EFFECTS, name, False)
     scene = scenes.scene(
         species("Y2O3" if name == "dispersoids" else "Cu", "25 um"),  # one dispersoid species
         time="2 min",
-        effects=["deformation", "welding", name],
+        effects=_with_requirements(name),
         atmosphere="air" if name == "reoxidation" else "argon",
     )
     assert choose_kernel(scene) == (
@@ -143,21 +153,18 @@ def test_an_effect_kernel_c_lacks_runs_on_numpy_with_the_reason(name):
     )
 
 
-def test_two_species_run_on_numpy_with_the_reason():
-    scene = scenes.scene(*scenes.CU_NB, time="2 min")
-    assert choose_kernel(scene) == (
-        "numpy",
-        "kernel.c cannot run this scene: it handles one species",
+def test_a_law_kernel_c_lacks_runs_on_numpy_with_the_reason(monkeypatch):
+    monkeypatch.setitem(gate.HARDNESS_LAWS, "voce", False)
+    scene = scenes.scene(*scenes.CU_NB, time="2 min")  # Nb is voce, Cu ludwik
+    assert choose_kernel(scene)[1] == (
+        "kernel.c cannot run this scene: it does not implement hardness law 'voce'"
     )
 
 
-FIVE = ["deformation", "hardening", "welding", "fracture", "lamellae"]
-
-
-def _with_requirements(effect: str) -> list[str]:
-    """`effect` with what it requires (lamellae: a weld mechanism)."""
-    needs = ["welding"] if effect == "lamellae" else []
-    return list(dict.fromkeys(["deformation", *needs, effect]))
+def test_any_number_of_species_runs_compiled():
+    three = (species("Cu", "25 um", 0.6), species("Nb", "20 um", 0.3), species("Y2O3", "5 um", 0.1))
+    for powder in (scenes.CU_NB, scenes.NI_Y2O3, three):
+        assert choose_kernel(scenes.scene(*powder, time="2 min"))[0] == "compiled"
 
 
 #: (effects, hardness law, physics) for each entry the table marks implemented.
@@ -176,7 +183,11 @@ IMPLEMENTED = (
 @pytest.mark.parametrize(("effects", "law", "physics"), IMPLEMENTED, ids=str)
 def test_what_the_table_marks_implemented_runs_compiled(effects, law, physics):
     scene = scenes.scene(
-        species("Cu", "25 um", hardness_law=law), time="2 min", effects=effects, physics=physics
+        species("Y2O3" if "dispersoids" in effects else "Cu", "25 um", hardness_law=law),
+        time="2 min",
+        effects=effects,
+        physics=physics,
+        atmosphere="air" if "reoxidation" in effects else "argon",
     )
     assert choose_kernel(scene) == (
         "compiled",
@@ -215,7 +226,9 @@ def test_the_shared_constants_are_the_python_values_and_codes():
     modes = [int(flags[f"EXPOSURE_{mode.upper()}"]) for mode in gate.READINGS["exposure"]]
     assert laws == list(range(len(gate.HARDNESS_LAWS))) and modes == [0, 1, 2]
     # Tally.counters in the order stepper.py reads them back
-    assert [int(flags[index]) for index in gate.COUNTERS.values()] == list(range(6))
+    assert [int(flags[index]) for index in gate.COUNTERS.values()] == list(
+        range(len(gate.COUNTERS))
+    )
     assert int(flags["N_COUNTERS"]) == len(gate.COUNTERS) == len(stepper._Tally().counters)
 
 
@@ -227,5 +240,6 @@ def test_the_shared_constants_are_part_of_the_build_and_its_cache_key(monkeypatc
 
 
 def test_the_kernel_raises_the_counters_of_the_processes_it_implements():
-    engine = Engine(scenes.scene(time="2 min", effects=FIVE))
-    assert set(gate.COUNTERS) == set(engine.counters)
+    implemented = [name for name, on in gate.EFFECTS.items() if on]
+    scene = scenes.scene(*scenes.NI_Y2O3, time="2 min", effects=implemented, atmosphere="air")
+    assert set(gate.COUNTERS) == set(Engine(scene).counters)

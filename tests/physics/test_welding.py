@@ -7,6 +7,7 @@ from model.physics.collision import effective_stress, normal_stress, tangential_
 from model.physics.geometry import surface_area
 from model.physics.welding import (
     MATCHING_CONSTANT,
+    beyond_rounding,
     dispersoid_area_fraction,
     elastic_recovery_force,
     exposed_fraction,
@@ -132,3 +133,11 @@ def test_weld_holds_by_hand():
     # 25 >= 9 + 3 * 4 = 21 holds; 25 >= 9 + 3 * 6.25 = 27.75 does not
     np.testing.assert_array_equal(weld_holds(5.0, 3.0, np.array([2.0, 2.5])), [True, False])
     assert weld_holds(5.0, 5.0, 0.0)  # equality holds
+
+
+def test_a_bared_fraction_at_rounding_level_is_none():
+    # a surface recomputed unchanged bares 0 or a rounding error (1.1e-16 of it)
+    np.testing.assert_array_equal(
+        beyond_rounding(np.array([0.0, 1.1e-16, 1e-12, 2e-12, 0.3])),
+        [0.0, 0.0, 0.0, 2e-12, 0.3],
+    )

@@ -18,23 +18,22 @@ The constants kernel.c shares with Python come from here as well: `kernel_defini
 the -D flags build.py compiles it with.
 """
 
+from model.physics.collision import TANGENT_FLOOR
 from model.physics.geometry import SHAPE_FACTOR_FLOOR, SPHERE_SERIES_BELOW
 from model.physics.hardening import VOCE_DECAY_LIMIT
+from model.physics.welding import EXPOSED_ROUNDING
 
-#: Species in a scene.
-SPECIES = 1
-
-#: Effects: True where kernel.c implements them.
+#: Effects: True where kernel.c implements them (for any number of species).
 EFFECTS = {
     "deformation": True,
     "hardening": True,
     "welding": True,
     "fracture": True,
     "lamellae": True,
-    "encapsulation": False,
-    "reoxidation": False,
-    "dispersoids": False,
-    "impact_angle": False,
+    "encapsulation": True,
+    "reoxidation": True,
+    "dispersoids": True,
+    "impact_angle": True,
 }
 
 #: Hardness laws (model.physics.hardening.HARDNESS_LAWS): True where kernel.c implements
@@ -92,9 +91,9 @@ SETTINGS = {
             "impact_share",
         )
     },
-    "mill.friction_coefficient": "impact_angle",
-    "mill.impact_angle_distribution": "impact_angle",
-    "mill.impact_angle": "impact_angle",
+    "mill.friction_coefficient": True,
+    "mill.impact_angle_distribution": True,
+    "mill.impact_angle": True,
     **{
         f"powder.{name}": True
         for name in (
@@ -114,14 +113,14 @@ SETTINGS = {
             "fracture_strain",
             "fracture_toughness",
             "ductile",
+            "dispersoid",
         )
     },
-    "powder.dispersoid": "dispersoids",
     "physics.matching_constant": True,
     "physics.max_impact_strain": True,
     "physics.dynamic_strain_rate_limit": True,
-    "physics.encapsulation_hardness_ratio": "encapsulation",
-    "physics.oxide_coverage_time": "reoxidation",
+    "physics.encapsulation_hardness_ratio": True,
+    "physics.oxide_coverage_time": True,
     "numerics.particles": True,
     "numerics.catch_probability": True,
     "numerics.kernel": True,
@@ -136,6 +135,9 @@ COUNTERS = {
     "validity_dynamic_fracture_regime": "C_DYNAMIC",
     "validity_shape_factor_floor": "C_FLOOR",
     "validity_below_comminution_limit": "C_COMMINUTION",
+    "validity_oxide_coverage_saturated": "C_OXIDE_SATURATED",
+    "validity_oxide_exceeds_exposure": "C_OXIDE_EXCEEDS",
+    "validity_weld_blocked_by_dispersoids": "C_BLOCKED",
 }
 
 #: Where a Python step ends on an output time (Engine._advance) and kernel.c's does too.
@@ -144,8 +146,6 @@ ARRIVAL_TOLERANCE = 1e-12
 
 def unsupported(scene) -> str | None:
     """Why kernel.c cannot run `scene` (None: it can)."""
-    if len(scene.powder) != SPECIES:
-        return "it handles one species"
     for name in scene.effects:
         if not EFFECTS.get(name, False):
             return f"it does not implement effect {name!r}"
@@ -179,6 +179,8 @@ def kernel_definitions() -> tuple[str, ...]:
         "SHAPE_FACTOR_FLOOR": SHAPE_FACTOR_FLOOR,
         "SPHERE_SERIES_BELOW": SPHERE_SERIES_BELOW,
         "VOCE_DECAY_LIMIT": VOCE_DECAY_LIMIT,
+        "TANGENT_FLOOR": TANGENT_FLOOR,
+        "EXPOSED_ROUNDING": EXPOSED_ROUNDING,
         "ARRIVAL_TOLERANCE": ARRIVAL_TOLERANCE,
         **{f"LAW_{law.upper()}": code(HARDNESS_LAWS, law) for law in HARDNESS_LAWS},
         **{

@@ -2,14 +2,21 @@
  *
  * It runs exactly the numpy engine's steps (model/engine/engine.py, the processes of
  * model/processes, Population in model/engine/population.py), in the same order and with
- * the same random draws, for the scenes `gate.unsupported` accepts: one species, and
- * effects among deformation, hardening, welding, fracture and lamellae.  Each block names
- * the Python function it mirrors; docs/model.md maps those to the paper's equations.
+ * the same random draws, for the scenes `gate.unsupported` accepts: any number of species
+ * and every effect the table there marks implemented.  The numpy processes are the
+ * reference; this file mirrors them, one function per process, and each names the Python
+ * function it mirrors (docs/model.md 3.10 maps those to the paper's equations).
  *
  * Built with -O3 -ffast-math so that the per-particle loops vectorise through glibc's
  * vector maths library (libmvec).  Results therefore agree with the numpy path to
  * rounding (about 1e-15 relative per operation), not bit for bit; every run of this
  * build is itself deterministic.  Loops are written branch-free where they vectorise.
+ *
+ * Layout: per-particle arrays of the population, one double per particle, except the
+ * per-species ones (composition, species_strain), which hold `species` doubles per
+ * particle, row by row, as numpy's (n, species) arrays do.  Each step gathers the caught
+ * particles into contiguous per-caught arrays, runs the processes on those, and writes
+ * the results back.
  */
 #include <math.h>
 #include <stdint.h>
@@ -20,8 +27,10 @@
 
 /* Constants shared with Python, defined by build.py from gate.kernel_definitions():
  * SHAPE_FACTOR_FLOOR, SPHERE_SERIES_BELOW (model.physics.geometry), VOCE_DECAY_LIMIT
- * (model.physics.hardening), ARRIVAL_TOLERANCE, the codes LAW_<NAME> and EXPOSURE_<MODE>,
- * and the validity counters' indices C_* and their number N_COUNTERS (gate.COUNTERS). */
+ * (model.physics.hardening), TANGENT_FLOOR (model.physics.collision), EXPOSED_ROUNDING
+ * (model.physics.welding), ARRIVAL_TOLERANCE,
+ * the codes LAW_<NAME> and EXPOSURE_<MODE>, and the validity counters' indices C_* and
+ * their number N_COUNTERS (gate.COUNTERS). */
 #ifndef N_COUNTERS
 #error "compile kernel.c through model/engine/compiled/build.py, which defines its constants"
 #endif
@@ -109,35 +118,71 @@ static void uniform_skip(bitgen_t *g, int64_t is_pcg64, int64_t count)
     rng->state = multiply * rng->state + add;
 }
 
-/* Mirrors stepper._Params field for field (8-byte fields only: no padding). */
+/* numpy Generator.integers(n) for 1 <= n < 2^32: Lemire's method on 32-bit draws
+ * (numpy/random/src/distributions/distributions.c, buffered_bounded_lemire_uint32). */
+static uint64_t integers(bitgen_t *g, uint64_t n)
+{
+    uint32_t rng = (uint32_t)(n - 1);
+    if (rng == 0) return 0;
+    uint32_t rng_excl = rng + 1;
+    uint64_t m = (uint64_t)g->next_uint32(g->state) * rng_excl;
+    uint32_t leftover = (uint32_t)m;
+    if (leftover < rng_excl) {
+        uint32_t threshold = (UINT32_MAX - rng) % rng_excl;
+        while (leftover < threshold) {
+            m = (uint64_t)g->next_uint32(g->state) * rng_excl;
+            leftover = (uint32_t)m;
+        }
+    }
+    return m >> 32;
+}
+
+/* --- what Python passes in (stepper.py mirrors every struct; 8-byte fields, no padding) --- */
+
+/* One species' material properties (Engine.props) and what the processes derive from them. */
 typedef struct {
-    int64_t hardening, welding, fracture, lamellae, pairing, pcg64;
-    int64_t law, exposure, clock_since_formation, strength_flow, weld_zone;
+    int64_t law; /* LAW_<NAME> */
+    double ductile, hardness, strength_coefficient, hardening_exponent;
+    double saturation_hardness, voce_strain, tensile_strength, elastic_modulus, poisson_ratio;
+    double critical_j, critical_strain, dispersoid; /* ForgingFracture.derives; 0/1 */
+    double delta;                                   /* ColdWelding's compliance of the species */
+    double log_crack_prefactor, crack_exponent;     /* ln J + m ln K - ln pi - ln(m)/2, m = 1/n */
+} Species;
+
+typedef struct {
+    int64_t species; /* number of species; per-species arrays hold this many per particle */
+    int64_t hardening, exposure_on, welding, encapsulation, fracture, reoxidation;
+    int64_t dispersoids, impact_angle, lamellae, pairing, pcg64;
+    int64_t exposure, clock_since_formation, strength_flow, weld_zone, isotropic;
     int64_t target;
-    int64_t speed_atom_count;   /* 0: every impact at the mean speed */
-    const double *speed_atoms;  /* speeds/mean of caught particles, equally likely (speeds.py) */
+    int64_t speed_atom_count;  /* 0: every impact at the mean speed */
+    const double *speed_atoms; /* speeds/mean of caught particles, equally likely (speeds.py) */
+    const Species *of;         /* `species` entries */
     double catch_probability;
     double velocity, ball_radius, ball_density, coating_thickness, media_hardness;
     double collision_frequency, powder_charge, packing_fraction, mean_density;
-    double max_strain, rate_limit, matching, delta;
-    double ductile, hardness, strength_coefficient, hardening_exponent;
-    double saturation_hardness, voce_strain, tensile_strength;
-    double critical_strain, log_crack_prefactor, crack_exponent;
+    double max_strain, rate_limit, matching, compliance_factor, encapsulation_ratio;
+    double oxide_coverage_time, fixed_angle, friction, compliance_ratio;
 } Params;
 
 /* The population's arrays (capacity `capacity`; NULL where the effect is off). */
 typedef struct {
-    double *volume, *shape, *hardness, *species_strain;
-    double *surface_area, *exposed, *formation_strain, *layers;
+    double *volume, *shape, *hardness, *composition, *species_strain;
+    double *surface_area, *exposed, *last_impact, *formation_strain, *layers;
     int64_t n, capacity;
     double weight, merged_away;
 } Pop;
 
 typedef struct {
-    double impacts, welds, fractures, impacts_per_particle;
+    double impacts, welds, encapsulations, fractures, impacts_per_particle;
     int64_t steps, particle_impacts;
     int64_t counters[N_COUNTERS];
 } Tally;
+
+/* The random streams of model.engine.streams (NULL where unused). */
+typedef struct {
+    bitgen_t *impacts, *pairing, *angles, *speeds;
+} Streams;
 
 enum { OK = 0, ERR_MEMORY = -1, ERR_CAPACITY = -2, ERR_EMPTY = -3 };
 
@@ -145,23 +190,39 @@ enum { OK = 0, ERR_MEMORY = -1, ERR_CAPACITY = -2, ERR_EMPTY = -3 };
 void masweep_struct_sizes(int64_t *sizes)
 {
     sizes[0] = sizeof(Params), sizes[1] = sizeof(Pop), sizes[2] = sizeof(Tally);
+    sizes[3] = sizeof(Species), sizes[4] = sizeof(Streams);
 }
 
-#define N_ARRAYS 8
+#define N_ARRAYS 10
 
-/* The population's arrays that are in use, volume first (the one extensive array). */
+/* The population's arrays that are in use, volume first (the one extensive array), each
+ * with its values per particle. */
 typedef struct {
     double *of[N_ARRAYS];
+    int64_t width[N_ARRAYS];
     int count;
 } Arrays;
 
-/* Scratch arrays, one per role, each `capacity` long. */
+/* Each caught particle's material properties by the rule of mixtures (StepContext.mix),
+ * and what the processes derive from them. */
 typedef struct {
-    double *draw, *position, *H, *V, *f, *rad, *strain, *x, *S, *fs, *ss, *tmp, *log_q, *threshold;
-    double *speed; /* each caught particle's impact speed over the mean (1 if fixed) */
-    double *third, *ra, *rb, *ta, *tb;
-    int64_t *slots, *index, *removed;
-    unsigned char *fractured, *dead, *decision;
+    double *ductile; /* 1 where mostly ductile (common.is_ductile), else 0 */
+    double *tensile, *delta, *critical, *prefactor, *power, *dispersoid;
+} Mixed;
+
+/* Scratch arrays, one per role, each `capacity` long (`capacity * species` for the
+ * per-species ones: comp, ss, comp_b, ss_b). */
+typedef struct {
+    double *draw, *position, *H, *V, *f, *rad, *strain, *x, *S, *before, *last, *fs;
+    double *speed;  /* each caught particle's impact speed over the mean (1 if fixed) */
+    double *factor; /* approach factor: oblique (Eq. A20) times speed */
+    double *tan;    /* slip-limited tan(theta) (0 head-on) */
+    double *tmp, *log_q, *threshold, *third, *share;
+    double *ra, *rb, *ta, *tb, *Va, *Vb, *fa, *Ha, *Hb, *xa, *xb, *Sa, *Sb;
+    double *comp, *ss, *comp_b, *ss_b;
+    Mixed mixed;
+    int64_t *slots, *index, *removed, *into, *gone, *member_a, *member_b;
+    unsigned char *fractured, *dead, *decision, *encapsulated;
     Arrays arrays;
 } Work;
 
@@ -198,53 +259,51 @@ static inline double as_oblate(double minor_over_radius) /* geometry._as_oblate 
     return f > 1.0 ? 1.0 / f : f;
 }
 
-static inline double hardness_law(const Params *P, double strain) /* hardening.capped_hardness */
+/* hardening.capped_hardness for one species. */
+static inline double hardness_law(const Species *s, double media_hardness, double strain)
 {
     double raw;
-    if (P->law == LAW_LUDWIK)
-        raw = P->hardness + 3.0 * P->strength_coefficient * pow(strain, P->hardening_exponent);
-    else if (P->law == LAW_VOCE)
-        raw = P->saturation_hardness - (P->saturation_hardness - P->hardness) *
-                                           exp(-fmin(strain / P->voce_strain, VOCE_DECAY_LIMIT));
+    if (s->law == LAW_LUDWIK)
+        raw = s->hardness + 3.0 * s->strength_coefficient * pow(strain, s->hardening_exponent);
+    else if (s->law == LAW_VOCE)
+        raw = s->saturation_hardness - (s->saturation_hardness - s->hardness) *
+                                           exp(-fmin(strain / s->voce_strain, VOCE_DECAY_LIMIT));
     else
-        raw = P->hardness;
-    return fmin(raw, P->media_hardness);
+        raw = s->hardness;
+    return fmin(raw, media_hardness);
 }
 
-/* numpy Generator.integers(n) for 1 <= n < 2^32: Lemire's method on 32-bit draws
- * (numpy/random/src/distributions/distributions.c, buffered_bounded_lemire_uint32). */
-static uint64_t integers(bitgen_t *g, uint64_t n)
+/* collision.obliquity: 1 + 3 C^2 tan^2(theta). */
+static inline double obliquity(const Params *P, double tan_theta)
 {
-    uint32_t rng = (uint32_t)(n - 1);
-    if (rng == 0) return 0;
-    uint32_t rng_excl = rng + 1;
-    uint64_t m = (uint64_t)g->next_uint32(g->state) * rng_excl;
-    uint32_t leftover = (uint32_t)m;
-    if (leftover < rng_excl) {
-        uint32_t threshold = (UINT32_MAX - rng) % rng_excl;
-        while (leftover < threshold) {
-            m = (uint64_t)g->next_uint32(g->state) * rng_excl;
-            leftover = (uint32_t)m;
-        }
-    }
-    return m >> 32;
+    double c = P->compliance_ratio;
+    return 1.0 + 3.0 * (c * c) * (tan_theta * tan_theta);
 }
 
 /* --- the population (population.Population) --------------------------------------------- */
 
-static Arrays arrays_of(const Pop *pop)
+static Arrays arrays_of(const Params *P, const Pop *pop)
 {
-    double *all[N_ARRAYS] = {pop->volume, pop->shape, pop->hardness, pop->species_strain,
-                             pop->surface_area, pop->exposed, pop->formation_strain, pop->layers};
-    Arrays arrays = {{0}, 0};
+    double *all[N_ARRAYS] = {pop->volume,         pop->shape,          pop->hardness,
+                             pop->composition,    pop->species_strain, pop->surface_area,
+                             pop->exposed,        pop->last_impact,    pop->formation_strain,
+                             pop->layers};
+    int64_t widths[N_ARRAYS] = {1, 1, 1, P->species, P->species, 1, 1, 1, 1, 1};
+    Arrays arrays = {{0}, {0}, 0};
     for (int i = 0; i < N_ARRAYS; i++)
-        if (all[i]) arrays.of[arrays.count++] = all[i];
+        if (all[i]) {
+            arrays.width[arrays.count] = widths[i];
+            arrays.of[arrays.count++] = all[i];
+        }
     return arrays;
 }
 
 static inline void copy_particle(const Arrays *arrays, int64_t to, int64_t from)
 {
-    for (int i = 0; i < arrays->count; i++) arrays->of[i][to] = arrays->of[i][from];
+    for (int i = 0; i < arrays->count; i++) {
+        const int64_t w = arrays->width[i];
+        for (int64_t s = 0; s < w; s++) arrays->of[i][to * w + s] = arrays->of[i][from * w + s];
+    }
 }
 
 /* Population.remove: drop the `gone` distinct particles listed in ascending order in
@@ -262,6 +321,17 @@ static void remove_dead(Pop *pop, const Arrays *arrays, unsigned char *dead,
     pop->n = keep;
 }
 
+/* The particles flagged in `dead`, in ascending order, into `list`; their number. */
+static int64_t dead_list(const unsigned char *dead, int64_t n, int64_t *list)
+{
+    int64_t gone = 0;
+    for (int64_t i = 0; i < n; i++) {
+        list[gone] = i;
+        gone += dead[i];
+    }
+    return gone;
+}
+
 /* Population._absorb for one pair: `other` into `into`. */
 static void absorb(const Arrays *arrays, int64_t into, int64_t other, int mean)
 {
@@ -269,21 +339,20 @@ static void absorb(const Arrays *arrays, int64_t into, int64_t other, int mean)
     double share = volume[other] / (volume[into] + volume[other]);
     double total = volume[into] + volume[other];
     volume[into] = mean ? 0.5 * total : total;
-    for (int i = 1; i < arrays->count; i++)
-        arrays->of[i][into] = mix(arrays->of[i][into], arrays->of[i][other], share);
+    for (int i = 1; i < arrays->count; i++) {
+        const int64_t w = arrays->width[i];
+        double *a = arrays->of[i];
+        for (int64_t s = 0; s < w; s++)
+            a[into * w + s] = mix(a[into * w + s], a[other * w + s], share);
+    }
 }
 
-/* Stable argsort of non-negative volumes, as np.lexsort((volume,)) for one species: an
- * LSD radix sort on their bit patterns, which order as the values do. */
-static int argsort_volume(const double *volume, int64_t n, int64_t *order)
+/* A stable argsort of non-negative volumes: an LSD radix sort on their bit patterns,
+ * which order as the values do.  `key`, `spare_key` and `spare` are n long each. */
+static void argsort_volume(const double *volume, int64_t n, int64_t *order, uint64_t *key,
+                           uint64_t *spare_key, int64_t *spare)
 {
     enum { BITS = 11, BUCKETS = 1 << BITS };
-    uint64_t *key = malloc((size_t)n * sizeof(uint64_t)), *spare_key = malloc((size_t)n * 8);
-    int64_t *spare = malloc((size_t)n * sizeof(int64_t));
-    if (!key || !spare_key || !spare) {
-        free(key), free(spare_key), free(spare);
-        return ERR_MEMORY;
-    }
     uint64_t *keys = key, *next_keys = spare_key;
     int64_t *index = order, *next_index = spare;
     for (int64_t i = 0; i < n; i++) {
@@ -308,15 +377,48 @@ static int argsort_volume(const double *volume, int64_t n, int64_t *order)
         index = next_index, next_index = x;
     }
     if (index != order) memcpy(order, index, (size_t)n * sizeof(int64_t));
-    free(key), free(spare_key), free(spare);
+}
+
+/* Engine._size_order: np.lexsort((volume, main species)), the main species being the
+ * first largest share of the composition (np.argmax). */
+static int size_order(const Params *P, const Pop *pop, int64_t *order)
+{
+    const int64_t n = pop->n, S = P->species;
+    uint64_t *key = malloc((size_t)n * sizeof(uint64_t)), *spare_key = malloc((size_t)n * 8);
+    int64_t *spare = malloc((size_t)n * sizeof(int64_t));
+    int64_t *main = S > 1 ? malloc((size_t)n * sizeof(int64_t)) : NULL;
+    if (!key || !spare_key || !spare || (S > 1 && !main)) {
+        free(key), free(spare_key), free(spare), free(main);
+        return ERR_MEMORY;
+    }
+    argsort_volume(pop->volume, n, order, key, spare_key, spare);
+    if (S > 1) { /* a stable counting sort of that order by main species */
+        int64_t *count = calloc((size_t)S + 1, sizeof(int64_t));
+        if (!count) {
+            free(key), free(spare_key), free(spare), free(main);
+            return ERR_MEMORY;
+        }
+        for (int64_t i = 0; i < n; i++) {
+            const double *c = pop->composition + i * S;
+            int64_t best = 0;
+            for (int64_t s = 1; s < S; s++) best = c[s] > c[best] ? s : best;
+            main[i] = best;
+            count[best + 1]++;
+        }
+        for (int64_t s = 1; s <= S; s++) count[s] += count[s - 1];
+        for (int64_t j = 0; j < n; j++) spare[count[main[order[j]]]++] = order[j];
+        memcpy(order, spare, (size_t)n * sizeof(int64_t));
+        free(count);
+    }
+    free(key), free(spare_key), free(spare), free(main);
     return OK;
 }
 
-/* Population._merge_neighbours with Engine._size_order for one species. */
-static int merge_neighbours(Pop *pop, Work *w)
+/* Population._merge_neighbours with Engine._size_order. */
+static int merge_neighbours(const Params *P, Pop *pop, Work *w)
 {
     int64_t n = pop->n, *order = w->index, *list = w->slots;
-    if (argsort_volume(pop->volume, n, order) != OK) return ERR_MEMORY;
+    if (size_order(P, pop, order) != OK) return ERR_MEMORY;
     int64_t m = n;
     if (n % 2) {
         m = n - 1;
@@ -328,27 +430,22 @@ static int merge_neighbours(Pop *pop, Work *w)
         absorb(&w->arrays, order[i], order[i + 1], 1);
         w->dead[order[i + 1]] = 1;
     }
-    int64_t gone = 0;
-    for (int64_t i = 0; i < n; i++) {
-        list[gone] = i;
-        gone += w->dead[i];
-    }
-    remove_dead(pop, &w->arrays, w->dead, list, gone);
+    remove_dead(pop, &w->arrays, w->dead, list, dead_list(w->dead, n, list));
     pop->weight *= 2.0;
     return OK;
 }
 
 /* Population.rescale */
-static int rescale(Pop *pop, Work *w, int64_t target)
+static int rescale(const Params *P, Pop *pop, Work *w)
 {
-    while (1 <= pop->n && pop->n <= target / 2) {
+    while (1 <= pop->n && pop->n <= P->target / 2) {
         if (2 * pop->n > pop->capacity) return ERR_CAPACITY;
         for (int64_t i = 0; i < pop->n; i++) copy_particle(&w->arrays, pop->n + i, i);
         pop->n *= 2;
         pop->weight *= 0.5;
     }
-    while (pop->n > 2 * target)
-        if (merge_neighbours(pop, w) != OK) return ERR_MEMORY;
+    while (pop->n > 2 * P->target)
+        if (merge_neighbours(P, pop, w) != OK) return ERR_MEMORY;
     return OK;
 }
 
@@ -357,26 +454,101 @@ static int rescale(Pop *pop, Work *w, int64_t target)
 
 #define HOT __attribute__((noinline)) static void
 
-/* Deformation.impact: approach at each radial position (Eq. 1), strain (Eq. 4), flattening
- * (Eq. 21), and the validity counters. */
-HOT deformation(const Params *P, int64_t caught, double coating, const double *restrict H,
-                const double *restrict V, const double *restrict position,
-                const double *restrict speed, double *restrict f,
-                double *restrict rad, double *restrict strain, int64_t *restrict counters)
+/* StepContext.mix (Engine.mix): the caught particles' properties by volume-weighted mixing
+ * of the species values; with one species, the species' own.  Only what the scene's
+ * processes read: ForgingFracture's terms of Eq. 15 (ln J_Ic, m ln K, ln m per particle),
+ * ColdWelding's compliance (Eq. 7, from the mixed E and nu), DispersoidShare's share. */
+HOT mix_properties(const Params *P, int64_t caught, const double *restrict comp, Mixed m)
+{
+    const int64_t S = P->species;
+    const Species *of = P->of;
+    if (S == 1) {
+        const double ductile = of[0].ductile >= 0.5;
+        for (int64_t k = 0; k < caught; k++) {
+            m.ductile[k] = ductile;
+            m.tensile[k] = of[0].tensile_strength;
+            m.delta[k] = of[0].delta;
+            m.critical[k] = of[0].critical_strain;
+            m.prefactor[k] = of[0].log_crack_prefactor;
+            m.power[k] = of[0].crack_exponent + 1.0;
+            m.dispersoid[k] = of[0].dispersoid;
+        }
+        return;
+    }
+    for (int64_t k = 0; k < caught; k++) {
+        const double *c = comp + k * S;
+        double ductile = 0.0, tensile = 0.0, modulus = 0.0, poisson = 0.0, dispersoid = 0.0;
+        for (int64_t s = 0; s < S; s++) {
+            ductile += c[s] * of[s].ductile;
+            tensile += c[s] * of[s].tensile_strength;
+            modulus += c[s] * of[s].elastic_modulus;
+            poisson += c[s] * of[s].poisson_ratio;
+            dispersoid += c[s] * of[s].dispersoid;
+        }
+        m.ductile[k] = ductile >= 0.5;
+        m.tensile[k] = tensile;
+        m.delta[k] = P->compliance_factor * ((1.0 - poisson * poisson) / (PI * modulus));
+        m.dispersoid[k] = dispersoid;
+    }
+    if (!P->fracture) return;
+    for (int64_t k = 0; k < caught; k++) {
+        const double *c = comp + k * S;
+        double j = 0.0, coefficient = 0.0, exponent = 0.0, critical = 0.0;
+        for (int64_t s = 0; s < S; s++) {
+            j += c[s] * of[s].critical_j;
+            coefficient += c[s] * of[s].strength_coefficient;
+            exponent += c[s] * of[s].hardening_exponent;
+            critical += c[s] * of[s].critical_strain;
+        }
+        double exponent_m = 1.0 / exponent; /* fracture.log_critical_crack_length */
+        m.prefactor[k] = log(j) + exponent_m * log(coefficient) - log(PI) - 0.5 * log(exponent_m);
+        m.power[k] = exponent_m + 1.0;
+        m.critical[k] = critical;
+    }
+}
+
+/* ImpactAngles.impact: each collision's angle, "isotropic" (sin theta = U^(1/2), U the
+ * draw of the pair) or "fixed"; the slip-limited tangent (collision.effective_tangent) and
+ * Eq. A20's approach factor (collision.oblique_approach_factor). */
+HOT impact_angles(const Params *P, int64_t caught, const double *restrict draw,
+                  double *restrict tan_theta, double *restrict factor)
+{
+    const double limit = P->friction / P->compliance_ratio, right = PI / 2;
+    const int64_t isotropic = P->isotropic;
+    for (int64_t k = 0; k < caught; k++) {
+        double theta = isotropic ? asin(sqrt(draw[k])) : P->fixed_angle;
+        theta = fmin(fmax(theta, 0.0), right);
+        double t = fmin(sin(theta) / cos(theta), limit);
+        t = t < TANGENT_FLOOR ? 0.0 : t;
+        tan_theta[k] = t;
+        factor[k] = cos(theta) * pow(obliquity(P, t), 0.25);
+    }
+}
+
+/* Deformation.impact: approach at each radial position (Eq. 1) scaled by the collision's
+ * speed and angle, strain (Eq. 4), flattening of ductile particles (Eq. 21), and the
+ * validity counters; A18-A19 (collide) for the strain rate.  `angled`: each impact's
+ * compression time follows its own angle (else every one is head-on's, computed once). */
+static inline void deformation_loop(const Params *P, const int angled, int64_t caught,
+                                    double coating, const double *restrict H,
+                                    const double *restrict V, const double *restrict position,
+                                    const double *restrict factor,
+                                    const double *restrict tan_theta,
+                                    const double *restrict ductile, double *restrict f,
+                                    double *restrict rad, double *restrict strain,
+                                    int64_t *restrict counters)
 {
     const double zone = centre_approach(P, coating);
     const double h0 = P->coating_thickness, limit = -expm1(-P->max_strain);
-    const double frequency = sqrt(3.0 * coating / (P->ball_density * sqrt(1.0))) /
-                             (2.0 * (2.0 * P->ball_radius)); /* plastic_stage_frequency */
-    const double duration = PI / (2.0 * frequency);           /* compression_duration */
-    const int64_t ductile = P->ductile >= 0.5;
+    const double stiffness = 3.0 * coating / P->ball_density, diameter = 2.0 * P->ball_radius;
+    const double head_on = PI / (2.0 * (sqrt(stiffness / sqrt(1.0)) / (2.0 * diameter)));
     const double media_hardness = P->media_hardness, rate_limit = P->rate_limit;
     const double max_strain = P->max_strain, reach = P->ball_radius * P->velocity;
     const double ball_density = P->ball_density;
     int64_t approach = 0, thick = 0, media = 0, dynamic = 0, floor = 0;
     for (int64_t k = 0; k < caught; k++) {
         double own = reach * sqrt(ball_density / H[k]); /* centre_approach */
-        double alpha = speed[k] * fmax(own - position[k] * zone, 0.0);
+        double alpha = factor[k] * fmax(own - position[k] * zone, 0.0);
         double radius = cbrt(0.75 / PI * V[k]);
         double third = cbrt(f[k]);
         double thickness = 2.0 * radius * (third * third); /* 2b, Eq. 18 */
@@ -385,14 +557,18 @@ HOT deformation(const Params *P, int64_t caught, double coating, const double *r
         double eps = clamped ? max_strain : -log1p(-(clamped ? 0.0 : ratio));
         double flat = f[k] * exp(-1.5 * eps);
         int64_t floored = flat < SHAPE_FACTOR_FLOOR;
+        double duration = head_on; /* plastic_stage_frequency, compression_duration */
+        if (angled)
+            duration =
+                PI / (2.0 * (sqrt(stiffness / sqrt(obliquity(P, tan_theta[k]))) / (2.0 * diameter)));
         rad[k] = radius;
         strain[k] = eps;
-        f[k] = ductile ? fmax(flat, SHAPE_FACTOR_FLOOR) : f[k];
+        f[k] = ductile[k] > 0.0 ? fmax(flat, SHAPE_FACTOR_FLOOR) : f[k];
         approach += clamped;
         thick += thickness > h0;
         media += H[k] >= media_hardness;
         dynamic += eps / duration > rate_limit;
-        floor += floored && ductile;
+        floor += floored && ductile[k] > 0.0;
     }
     counters[C_APPROACH] += approach;
     counters[C_THICK] += thick;
@@ -401,109 +577,132 @@ HOT deformation(const Params *P, int64_t caught, double coating, const double *r
     counters[C_FLOOR] += floor;
 }
 
-/* WorkHardening.impact: the strain accumulates and the law gives the hardness (capped). */
-HOT hardening(const Params *P, int64_t caught, const double *restrict strain,
-              double *restrict accumulated, double *restrict H)
+HOT deformation(const Params *P, int64_t caught, double coating, const double *restrict H,
+                const double *restrict V, const double *restrict position,
+                const double *restrict factor, const double *restrict tan_theta,
+                const double *restrict ductile, double *restrict f, double *restrict rad,
+                double *restrict strain, int64_t *restrict counters)
 {
-    const Params local = *P;
-    for (int64_t k = 0; k < caught; k++) {
-        accumulated[k] += strain[k];
-        H[k] = hardness_law(&local, accumulated[k]);
+    if (P->impact_angle)
+        deformation_loop(P, 1, caught, coating, H, V, position, factor, tan_theta, ductile, f,
+                         rad, strain, counters);
+    else
+        deformation_loop(P, 0, caught, coating, H, V, position, factor, tan_theta, ductile, f,
+                         rad, strain, counters);
+}
+
+/* WorkHardening.particle_hardness: the species' laws at their strains, mixed by volume. */
+static inline double particle_hardness(const Params *P, const double *strain, const double *comp)
+{
+    if (P->species == 1) return hardness_law(&P->of[0], P->media_hardness, strain[0]);
+    double h = 0.0;
+    for (int64_t s = 0; s < P->species; s++)
+        h += comp[s] * hardness_law(&P->of[s], P->media_hardness, strain[s]);
+    return h;
+}
+
+/* WorkHardening.impact: every species of the particle takes the strain; the particle's
+ * hardness is the volume-weighted mean of its species' laws (capped). */
+HOT hardening(const Params *P, int64_t caught, const double *restrict strain,
+              double *restrict accumulated, const double *restrict comp, double *restrict H)
+{
+    const int64_t S = P->species;
+    const double media = P->media_hardness;
+    if (S == 1) {
+        const Species one = P->of[0];
+        for (int64_t k = 0; k < caught; k++) {
+            accumulated[k] += strain[k];
+            H[k] = hardness_law(&one, media, accumulated[k]);
+        }
+        return;
+    }
+    for (int64_t k = 0; k < caught; k++) H[k] = 0.0;
+    for (int64_t s = 0; s < S; s++) {
+        const Species one = P->of[s];
+        for (int64_t k = 0; k < caught; k++) {
+            accumulated[k * S + s] += strain[k];
+            H[k] += comp[k * S + s] * hardness_law(&one, media, accumulated[k * S + s]);
+        }
     }
 }
 
-/* The hardness law at each strain (WorkHardening.merge after the strains are mixed). */
-HOT hardening_law_of(const Params *P, int64_t count, const double *restrict strain,
-                     double *restrict H)
-{
-    const Params local = *P;
-    for (int64_t q = 0; q < count; q++) H[q] = hardness_law(&local, strain[q]);
-}
-
-/* SurfaceExposure.impact: the oxide's area is fixed, so surface growth (Eq. 22) bares metal. */
+/* SurfaceExposure.impact: the oxide's area is fixed, so surface growth (Eq. 22) bares metal.
+ * `before` is the exposed fraction the impact found (Eq. 10's Z_(i-1)). */
 HOT exposure(const Params *P, int64_t caught, const double *restrict rad,
-             const double *restrict f, double *restrict x, double *restrict S)
+             const double *restrict f, double *restrict x, double *restrict S,
+             double *restrict before)
 {
     const double keep = P->exposure != EXPOSURE_IMPACT;
     for (int64_t k = 0; k < caught; k++) {
         double area = surface_area(rad[k], f[k]);
         double carried = keep * x[k];
-        x[k] = fmin(fmax(1.0 - (1.0 - carried) * S[k] / area, 0.0), 1.0);
+        before[k] = x[k];
+        double bared = fmin(fmax(1.0 - (1.0 - carried) * S[k] / area, 0.0), 1.0);
+        x[k] = bared > EXPOSED_ROUNDING ? bared : 0.0; /* welding.beyond_rounding */
         S[k] = area;
     }
 }
 
+/* Reoxidation.impact: Eq. 10 with zeta from the interval since the particle's last impact
+ * (oxidation.coverage_fraction, reoxidised_exposed_fraction). */
+HOT reoxidation(const Params *P, int64_t caught, double t, double *restrict x,
+                const double *restrict before, double *restrict last,
+                int64_t *restrict counters)
+{
+    const double full = P->oxide_coverage_time;
+    int64_t saturated = 0, exceeds = 0;
+    for (int64_t k = 0; k < caught; k++) {
+        double zeta = (t - last[k]) / full;
+        saturated += zeta > 1.0;
+        zeta = fmin(zeta, 1.0);
+        double loss = x[k] > 0.0 ? zeta * before[k] / (x[k] > 0.0 ? x[k] : 1.0) : 0.0;
+        double value = x[k] - loss;
+        exceeds += value < 0.0;
+        x[k] = fmin(fmax(value, 0.0), x[k]);
+        last[k] = t;
+    }
+    counters[C_OXIDE_SATURATED] += saturated;
+    counters[C_OXIDE_EXCEEDS] += exceeds;
+}
+
 /* ForgingFracture.impact: Eq. 16 in strain form with the log-space a_c of Eq. 15.
  * The threshold eps_c - (1/2) ln(1 - q) is at least eps_c, so its two transcendentals are
- * evaluated only for the candidates whose strain reaches eps_c.  Branches on loop
- * constants are written as products with 0 or 1 (exact): gcc's loop unswitching stops it
- * vectorising here otherwise, as do comparisons feeding byte stores in a loop of calls. */
+ * evaluated only for the candidates whose strain reaches eps_c.  Branches are written as
+ * products with 0 or 1 (exact): gcc's loop unswitching stops it vectorising here
+ * otherwise, as do comparisons feeding byte stores in a loop of calls. */
 HOT fracture_criterion(const Params *P, int64_t caught, const double *restrict strain,
                        const double *restrict H, const double *restrict rad,
-                       const double *restrict f, double *restrict since_formation,
+                       const double *restrict f, const double *restrict ductile,
+                       const double *restrict tensile, const double *restrict prefactor,
+                       const double *restrict power, const double *restrict critical,
+                       double *restrict since_formation, double *restrict effective,
                        double *restrict log_q, double *restrict threshold,
                        int64_t *restrict candidate, unsigned char *restrict decision,
                        int64_t *restrict counters)
 {
-    const int64_t ductile = P->ductile >= 0.5;
-    const double keeps = ductile ? 1.0 : 0.0, flows = (P->strength_flow && ductile) ? 1.0 : 0.0;
-    const double prefactor = P->log_crack_prefactor, power = P->crack_exponent + 1.0;
-    const double sigma0 = P->tensile_strength, critical = P->critical_strain;
+    const double flow = P->strength_flow ? 1.0 : 0.0;
     for (int64_t k = 0; k < caught; k++) {
-        since_formation[k] = keeps * (since_formation[k] + strain[k]); /* 0 if brittle */
-        double sigma = fmax(sigma0, flows * H[k] / 3.0);               /* strength */
-        double log_ac = prefactor + power * log(2.0 / (1.7320508075688772 * sigma));
+        since_formation[k] = ductile[k] * (since_formation[k] + strain[k]); /* 0 if brittle */
+        effective[k] = ductile[k] * since_formation[k] + (1.0 - ductile[k]) * strain[k];
+        double sigma = fmax(tensile[k], flow * ductile[k] * H[k] / 3.0); /* common.strength */
+        double log_ac = prefactor[k] + power[k] * log(2.0 / (1.7320508075688772 * sigma));
         log_q[k] = 2.0 * (log_ac - log(2.0 * rad[k])) + (2.0 / 3.0) * log(f[k]);
     }
-    const double *restrict effective = ductile ? since_formation : strain;
     int64_t below_limit = 0, candidates = 0;
     for (int64_t k = 0; k < caught; k++) {
         below_limit += log_q[k] >= 0.0;
         decision[k] = 0;
         candidate[candidates] = k;
-        candidates += (log_q[k] < 0.0) & (effective[k] >= critical);
+        candidates += (log_q[k] < 0.0) & (effective[k] >= critical[k]);
     }
     for (int64_t c = 0; c < candidates; c++) {
         double one_minus_q = -expm1(log_q[candidate[c]]);
-        threshold[c] = critical - 0.5 * log(one_minus_q);
+        threshold[c] = critical[candidate[c]] - 0.5 * log(one_minus_q);
     }
     for (int64_t c = 0; c < candidates; c++)
         decision[candidate[c]] = effective[candidate[c]] >= threshold[c];
     counters[C_COMMINUTION] += below_limit;
 }
-
-/* ColdWelding.impact for A-A pairs: Eqs. 5-9 over the contact of the smaller particle.
- * Members j and j + pairs of the per-caught arrays form pair j. */
-HOT weld_criterion(const Params *P, int64_t pairs, double coating, const double *restrict H,
-                   const double *restrict V, const double *restrict rad,
-                   const double *restrict major, const double *restrict x,
-                   const double *restrict speed, const unsigned char *restrict fractured,
-                   unsigned char *restrict decision)
-{
-    const int64_t flow = P->strength_flow && P->ductile >= 0.5, zone = P->weld_zone;
-    const double sigma0 = P->tensile_strength, matching = P->matching;
-    const double delta = 0.5 * (P->delta + P->delta);
-    const double alpha0 = centre_approach(P, coating); /* the zone scales with the speed */
-    const double elastic = PI * PI * PI * PI / (6.0 * sqrt(1.0)); /* Eq. 7, tan(theta) = 0 */
-    for (int64_t j = 0; j < pairs; j++) {
-        int64_t a = j, b = j + pairs;
-        int64_t smaller = V[a] <= V[b];
-        double sa = flow ? fmax(sigma0, H[a] / 3.0) : sigma0;
-        double sb = flow ? fmax(sigma0, H[b] / 3.0) : sigma0;
-        double hardness = 0.5 * (H[a] + H[b]);
-        double r = smaller ? major[a] : major[b];
-        double radius = smaller ? rad[a] : rad[b];
-        r = zone ? fmin(r, sqrt(0.5 * P->ball_radius * (alpha0 * speed[a]))) : r;
-        double area = PI * (r * r) * fmax(matching * x[a] * x[b] - 0.0, 0.0); /* Eq. 5 */
-        double force = area * fmin(sa, sb);                                    /* Eq. 6 */
-        double q = radius / r, dH = delta * hardness;
-        double recovery = PI * (r * r) * hardness * (0.0 + elastic * (q * q) * (dH * dH));
-        int64_t holds = force * force >= recovery * recovery + 3.0 * 0.0; /* Eq. 9, T_b = 0 */
-        decision[j] = holds && !fractured[a] && !fractured[b] && area > 0.0;
-    }
-}
-
-/* --- population events, on gathered copies (so that their maths vectorises) ------------- */
 
 /* Engine.fracture with the split hooks: each listed particle becomes two equal fragments.
  * In: parent volume V, shape f, exposed x, area S.  Out: the fragment's. */
@@ -527,15 +726,80 @@ HOT fracture_events(const Params *P, int64_t count, double *restrict V, double *
     }
 }
 
-/* Engine._merge_core with the merge hooks of hardening and exposure, A-A: a (in/out; fa
- * out) takes b.  Volumes add, shapes by geometry.welded_shape (from the members' R_p and
- * f^(1/3) as this step computed them), strain by held volume, oxide spread. */
+/* ColdWelding.impact: per pair, A-B-A (encapsulation on, the harder particle harder than
+ * the softer by more than the ratio, and smaller) or A-A (welding on); Eqs. 5-9 with the
+ * dispersoid terms (DispersoidShare) and the tangential ones (ImpactAngles).  Members j and
+ * j + pairs of the per-caught arrays form pair j.  Out: decision (the weld holds),
+ * encapsulated, and the members that take (`into`) and give (`gone`) the composite. */
+HOT weld_criterion(const Params *P, int64_t pairs, double coating, const double *restrict H,
+                   const double *restrict V, const double *restrict rad,
+                   const double *restrict major, const double *restrict x,
+                   const double *restrict factor, const double *restrict tan_theta,
+                   const double *restrict ductile, const double *restrict tensile,
+                   const double *restrict delta, const double *restrict dispersoid,
+                   const unsigned char *restrict fractured, unsigned char *restrict decision,
+                   unsigned char *restrict encapsulated, int64_t *restrict into,
+                   int64_t *restrict gone, int64_t *restrict counters)
+{
+    const double flow = P->strength_flow ? 1.0 : 0.0, matching = P->matching;
+    const double ratio = P->encapsulation_ratio, c = P->compliance_ratio;
+    const int64_t aa = P->welding, aba = P->encapsulation, zone = P->weld_zone;
+    const int64_t dispersoids = P->dispersoids;
+    const double alpha0 = centre_approach(P, coating); /* the zone scales with the approach */
+    int64_t blocked = 0;
+    for (int64_t j = 0; j < pairs; j++) {
+        const int64_t a = j, b = j + pairs;
+        double sa = fmax(tensile[a], flow * ductile[a] * H[a] / 3.0); /* common.strength */
+        double sb = fmax(tensile[b], flow * ductile[b] * H[b] / 3.0);
+        int64_t smaller = V[a] <= V[b] ? a : b;
+        double x1 = x[a], x2 = x[b];
+        double strength = fmin(sa, sb);
+        double hardness = 0.5 * (H[a] + H[b]);
+        double pair_delta = 0.5 * (delta[a] + delta[b]);
+        double share = 1.0 - (1.0 - dispersoid[a]) * (1.0 - dispersoid[b]); /* interface */
+        int64_t attempt = !fractured[a] && !fractured[b];
+        int64_t inner = smaller, soft = H[a] <= H[b] ? a : b, hard = soft == a ? b : a;
+        int64_t encapsulate = aba && H[hard] > ratio * H[soft] && V[hard] < V[soft];
+        if (encapsulate) { /* the soft metal closes over the hard particle, bonds to itself */
+            inner = hard;
+            x1 = x2 = x[soft];
+            strength = soft == a ? sa : sb;
+            hardness = H[hard];
+            pair_delta = delta[hard];
+            share = 1.0 - (1.0 - dispersoid[soft]) * (1.0 - dispersoid[soft]);
+        }
+        attempt = attempt && (encapsulate || aa);
+        double r = major[inner];
+        if (zone) /* contact.contact_radius of the collision, at its speed and angle */
+            r = fmin(r, sqrt(0.5 * P->ball_radius * (factor[a] * alpha0)));
+        double covered = dispersoids ? matching * x1 * x2 * share : 0.0;
+        double t = tan_theta[a], oblique = obliquity(P, t);
+        double area = PI * (r * r) * fmax(matching * x1 * x2 - covered, 0.0); /* Eq. 5 */
+        blocked += dispersoids && area <= 0.0 && attempt && x1 * x2 > 0.0;
+        double force = area * strength;                                        /* Eq. 6 */
+        double q = rad[inner] / r, dH = pair_delta * hardness;
+        double elastic = PI * PI * PI * PI / (6.0 * sqrt(oblique)) * (q * q) * (dH * dH);
+        double recovery = PI * (r * r) * hardness * (covered + elastic);       /* Eq. 7 */
+        double shear = PI * (r * r) * hardness * sqrt(c * c * (t * t) / oblique); /* Eq. 8 */
+        int64_t holds = force * force >= recovery * recovery + 3.0 * (shear * shear); /* Eq. 9 */
+        decision[j] = holds && attempt && area > 0.0;
+        encapsulated[j] = encapsulate;
+        into[j] = encapsulate ? soft : a;
+        gone[j] = encapsulate ? hard : b;
+    }
+    counters[C_BLOCKED] += blocked;
+}
+
+/* Engine._merge_core with SurfaceExposure.merge: a (in/out) takes b.  Volumes add, shapes
+ * by geometry.welded_shape (from the members' R_p and f^(1/3) as this step computed them),
+ * hardness mixed (unless hardening: weld_species has set it), oxide spread (A-A) or the
+ * soft particle's surface kept (A-B-A, `enc`). */
 HOT weld_events(const Params *P, int64_t count, double *restrict Va, const double *restrict Vb,
                 double *restrict fa, const double *restrict ra, const double *restrict rb,
                 const double *restrict ta, const double *restrict tb, double *restrict Ha,
-                const double *restrict Hb, double *restrict ea, const double *restrict eb,
-                double *restrict xa, const double *restrict xb, double *restrict Sa,
-                const double *restrict Sb, double *restrict share)
+                const double *restrict Hb, double *restrict xa, const double *restrict xb,
+                double *restrict Sa, const double *restrict Sb, const unsigned char *restrict enc,
+                double *restrict share)
 {
     const double bare = P->exposure == EXPOSURE_SINCE_FORMATION ? 0.0 : 1.0;
     for (int64_t q = 0; q < count; q++) {
@@ -543,34 +807,55 @@ HOT weld_events(const Params *P, int64_t count, double *restrict Va, const doubl
         double rad = cbrt(ra[q] * ra[q] * ra[q] + 1.0 * (rb[q] * rb[q] * rb[q]));
         double shape = as_oblate((ra[q] * (ta[q] * ta[q]) + rb[q] * (tb[q] * tb[q])) / rad);
         share[q] = Vb[q] / volume;
-        Ha[q] = mix(Ha[q], Hb[q], share[q]);
-        double mixed = Va[q] * ea[q] + Vb[q] * eb[q]; /* WorkHardening.merge (held > 0) */
-        ea[q] = mixed / volume;
+        Ha[q] = P->hardening ? Ha[q] : mix(Ha[q], Hb[q], share[q]); /* else weld_species' */
         double oxide = (1.0 - xa[q]) * Sa[q] + (1.0 - xb[q]) * Sb[q]; /* SurfaceExposure.merge */
-        xa[q] = bare * (1.0 - oxide / (Sa[q] + Sb[q]));
+        double mixed = 1.0 - oxide / (Sa[q] + Sb[q]);
+        xa[q] = bare * (enc[q] ? xa[q] : mixed);
         Sa[q] = surface_area(radius_of(volume), shape);
         Va[q] = volume;
         fa[q] = shape;
     }
 }
 
+/* Engine._merge_core's composition and WorkHardening.merge, before weld_events: species
+ * volumes add, each species' strain is mixed by that species' volume, and the laws give
+ * the hardness. */
+HOT weld_species(const Params *P, int64_t count, const double *restrict Va,
+                 const double *restrict Vb, double *restrict comp,
+                 const double *restrict comp_b, double *restrict ss,
+                 const double *restrict ss_b, double *restrict H)
+{
+    const int64_t S = P->species;
+    for (int64_t q = 0; q < count; q++) {
+        const double share = Vb[q] / (Va[q] + Vb[q]);
+        double *c = comp + q * S, *e = ss + q * S;
+        const double *cb = comp_b + q * S, *eb = ss_b + q * S;
+        for (int64_t s = 0; s < S; s++) {
+            double held_a = S > 1 ? Va[q] * c[s] : Va[q], held_b = S > 1 ? Vb[q] * cb[s] : Vb[q];
+            double held = held_a + held_b;
+            if (P->hardening) e[s] = held > 0.0 ? (held_a * e[s] + held_b * eb[s]) / held : 0.0;
+            if (S > 1) c[s] = mix(c[s], cb[s], share);
+        }
+        if (P->hardening) H[q] = particle_hardness(P, e, c);
+    }
+}
+
 /* --- one time step (Engine._step) -------------------------------------------------------- */
 
-
-static int step(const Params *P, Pop *pop, Work *w, bitgen_t *impacts, bitgen_t *pairing,
-                bitgen_t *speeds, double p, double coating, Tally *T)
+/* Caught particles, ordered [first members of caught pairs, their partners, singles] in
+ * `slots`; the pairs' members share their draw (radial position) in `position`.  Returns
+ * the number caught; *pairs_out the pairs, *wrapped_out the first members below m/2. */
+static int64_t catch_particles(const Params *P, const Pop *pop, Work *w, Streams *rng, double p,
+                               int64_t *pairs_out, int64_t *wrapped_out)
 {
     const int64_t n = pop->n;
     double *draw = w->draw, *position = w->position;
     int64_t *slots = w->slots;
-
-    /* Caught particles, ordered [first members of caught pairs, their partners, singles];
-     * pairs by the involution i <-> (m - i) mod n share their draw (radial position).
-     * Compaction is branch-free: a caught particle is written and the count advanced by
+    /* Compaction is branch-free: a caught particle is written and the count advanced by
      * the comparison's 0 or 1 (the draws are random, so branches would mispredict). */
     int64_t caught = 0, pairs = 0, wrapped = 0;
     if (P->pairing) {
-        int64_t m = (int64_t)integers(pairing, (uint64_t)n);
+        int64_t m = (int64_t)integers(rng->pairing, (uint64_t)n);
         /* i < partner(i) holds for i < m/2 (partner m - i) and m < i < (m + n)/2
          * (partner m - i + n): the first members, in ascending order.  A single,
          * i = partner(i), has 2i = m (mod n): i = m/2 or (m + n)/2, just past each range.
@@ -579,10 +864,10 @@ static int step(const Params *P, Pop *pop, Work *w, bitgen_t *impacts, bitgen_t 
         const int64_t end_a = (m + 1) / 2, end_b = (m + n + 1) / 2;
         const int64_t need_a = end_a + 1 < m + 1 ? end_a + 1 : m + 1;
         const int64_t need_b = end_b + 1 < n ? end_b + 1 : n;
-        uniform_fill(impacts, P->pcg64, need_a, draw);
-        uniform_skip(impacts, P->pcg64, m + 1 - need_a);
-        uniform_fill(impacts, P->pcg64, need_b - (m + 1), draw + m + 1);
-        uniform_skip(impacts, P->pcg64, n - need_b);
+        uniform_fill(rng->impacts, P->pcg64, need_a, draw);
+        uniform_skip(rng->impacts, P->pcg64, m + 1 - need_a);
+        uniform_fill(rng->impacts, P->pcg64, need_b - (m + 1), draw + m + 1);
+        uniform_skip(rng->impacts, P->pcg64, n - need_b);
         for (int64_t i = 0; i < end_a; i++) {
             slots[pairs] = i;
             pairs += draw[i] < p;
@@ -606,13 +891,156 @@ static int step(const Params *P, Pop *pop, Work *w, bitgen_t *impacts, bitgen_t 
             }
         }
     } else {
-        uniform_fill(impacts, P->pcg64, n, draw);
+        uniform_fill(rng->impacts, P->pcg64, n, draw);
         for (int64_t i = 0; i < n; i++) {
             slots[caught] = i;
             position[caught] = draw[i] / p;
             caught += draw[i] < p;
         }
     }
+    *pairs_out = pairs, *wrapped_out = wrapped;
+    return caught;
+}
+
+/* n draws of `stream` a step, one per particle (numpy's random(n)), read at each caught
+ * particle's key: a pair shares its first member's (the partners follow their first
+ * members in `slots`). */
+static void caught_draws(const Params *P, bitgen_t *stream, int64_t n, const int64_t *slots,
+                         int64_t pairs, int64_t caught, double *all, double *out)
+{
+    uniform_fill(stream, P->pcg64, n, all);
+    for (int64_t k = 0; k < caught; k++) {
+        int64_t key = (k >= pairs && k < 2 * pairs) ? slots[k - pairs] : slots[k];
+        out[k] = all[key];
+    }
+}
+
+/* ForgingFracture.impact's decisions, then Engine.fracture with the split hooks of each
+ * process: the fragments take the parent's slot and a new one at the end. */
+static int fracture_step(const Params *P, Pop *pop, Work *w, int64_t caught, Tally *T)
+{
+    int64_t *slots = w->slots, fractures = 0, *which = w->index;
+    const Mixed m = w->mixed;
+    fracture_criterion(P, caught, w->strain, w->H, w->rad, w->f, m.ductile, m.tensile,
+                       m.prefactor, m.power, m.critical, w->fs, w->tmp, w->log_q, w->threshold,
+                       w->index, w->decision, T->counters);
+    for (int64_t k = 0; k < caught; k++) pop->formation_strain[slots[k]] = w->fs[k];
+    for (int64_t k = 0; k < caught; k++) {
+        which[fractures] = k;
+        fractures += w->decision[k];
+    }
+    if (pop->n + fractures > pop->capacity) return ERR_CAPACITY;
+    /* Gathered copies (scratch the weld criterion below does not read). */
+    double *V = w->Va, *f = w->fa, *x = w->xa, *S = w->Sa;
+    for (int64_t q = 0; q < fractures; q++) {
+        int64_t s = slots[which[q]];
+        V[q] = pop->volume[s];
+        f[q] = pop->shape[s];
+        x[q] = P->exposure_on ? pop->exposed[s] : 0.0;
+        S[q] = P->exposure_on ? pop->surface_area[s] : 1.0;
+    }
+    fracture_events(P, fractures, V, f, x, S);
+    for (int64_t q = 0; q < fractures; q++) {
+        int64_t s = slots[which[q]];
+        pop->volume[s] = V[q];
+        pop->shape[s] = f[q];
+        if (P->exposure_on) {
+            pop->exposed[s] = x[q];
+            pop->surface_area[s] = S[q];
+        }
+        pop->formation_strain[s] = 0.0; /* ForgingFracture.split */
+        w->fractured[which[q]] = 1;
+        copy_particle(&w->arrays, pop->n++, s); /* Population.duplicate */
+    }
+    T->fractures += pop->weight * (double)fractures;
+    return OK;
+}
+
+/* ColdWelding.impact, then Engine.weld with the merge hooks of each process.  Returns the
+ * number of welds; their second members are flagged in `dead`. */
+static int64_t weld_step(const Params *P, Pop *pop, Work *w, int64_t pairs, double coating,
+                         double t, Tally *T)
+{
+    const int64_t S = P->species, *slots = w->slots;
+    const Mixed m = w->mixed;
+    /* c = R_p f^(-1/3), Eq. 18, at the deformed shape (fractured particles do not weld). */
+    for (int64_t k = 0; k < 2 * pairs; k++) {
+        w->third[k] = cbrt(w->f[k]);
+        w->tmp[k] = w->rad[k] / w->third[k];
+    }
+    weld_criterion(P, pairs, coating, w->H, w->V, w->rad, w->tmp, w->x, w->factor, w->tan,
+                   m.ductile, m.tensile, m.delta, m.dispersoid, w->fractured, w->decision,
+                   w->encapsulated, w->member_a, w->member_b, T->counters);
+    int64_t welds = 0, *which = w->index;
+    for (int64_t j = 0; j < pairs; j++) {
+        which[welds] = j;
+        welds += w->decision[j];
+    }
+    /* Gathered copies of both members.  Welders kept their volume and deformed shape: R_p
+     * and f^(1/3) are this step's. */
+    unsigned char *enc = w->decision; /* reused: the welds' flags, in weld order */
+    int64_t encapsulations = 0;
+    for (int64_t q = 0; q < welds; q++) {
+        int64_t j = which[q], ka = w->member_a[j], kb = w->member_b[j];
+        int64_t a = slots[ka], b = slots[kb];
+        enc[q] = w->encapsulated[j];
+        encapsulations += enc[q];
+        w->into[q] = a, w->gone[q] = b;
+        w->ra[q] = w->rad[ka], w->rb[q] = w->rad[kb];
+        w->ta[q] = w->third[ka], w->tb[q] = w->third[kb];
+        w->Va[q] = pop->volume[a], w->Vb[q] = pop->volume[b];
+        w->Ha[q] = pop->hardness[a], w->Hb[q] = pop->hardness[b];
+        if (P->exposure_on) {
+            w->xa[q] = pop->exposed[a], w->xb[q] = pop->exposed[b];
+            w->Sa[q] = pop->surface_area[a], w->Sb[q] = pop->surface_area[b];
+        }
+        for (int64_t s = 0; s < S; s++) {
+            if (S > 1) {
+                w->comp[q * S + s] = pop->composition[a * S + s];
+                w->comp_b[q * S + s] = pop->composition[b * S + s];
+            }
+            if (P->hardening) {
+                w->ss[q * S + s] = pop->species_strain[a * S + s];
+                w->ss_b[q * S + s] = pop->species_strain[b * S + s];
+            }
+        }
+    }
+    if (S > 1 || P->hardening)
+        weld_species(P, welds, w->Va, w->Vb, w->comp, w->comp_b, w->ss, w->ss_b, w->Ha);
+    weld_events(P, welds, w->Va, w->Vb, w->fa, w->ra, w->rb, w->ta, w->tb, w->Ha, w->Hb, w->xa,
+                w->xb, w->Sa, w->Sb, enc, w->share);
+    for (int64_t q = 0; q < welds; q++) {
+        int64_t a = w->into[q], b = w->gone[q];
+        double share = w->share[q];
+        pop->volume[a] = w->Va[q];
+        pop->shape[a] = w->fa[q];
+        pop->hardness[a] = w->Ha[q];
+        for (int64_t s = 0; s < S; s++) {
+            if (S > 1) pop->composition[a * S + s] = w->comp[q * S + s];
+            if (P->hardening) pop->species_strain[a * S + s] = w->ss[q * S + s];
+        }
+        pop->exposed[a] = w->xa[q];
+        pop->surface_area[a] = w->Sa[q];
+        if (P->reoxidation) pop->last_impact[a] = t; /* Reoxidation.merge */
+        if (P->fracture)                             /* ForgingFracture.merge */
+            pop->formation_strain[a] =
+                P->clock_since_formation
+                    ? 0.0
+                    : (1 - share) * pop->formation_strain[a] + share * pop->formation_strain[b];
+        if (P->lamellae) pop->layers[a] += pop->layers[b]; /* LayerCounting.merge */
+        w->dead[b] = 1;
+    }
+    T->welds += pop->weight * (double)(welds - encapsulations);
+    T->encapsulations += pop->weight * (double)encapsulations;
+    return welds;
+}
+
+static int step(const Params *P, Pop *pop, Work *w, Streams *rng, double t, double p,
+                double coating, Tally *T)
+{
+    const int64_t n = pop->n, S = P->species;
+    int64_t pairs, wrapped, *slots = w->slots;
+    int64_t caught = catch_particles(P, pop, w, rng, p, &pairs, &wrapped);
     T->impacts += pop->weight * (double)caught;
     T->particle_impacts += caught;
 
@@ -621,143 +1049,70 @@ static int step(const Params *P, Pop *pop, Work *w, bitgen_t *impacts, bitgen_t 
         w->V[k] = pop->volume[slots[k]];
         w->f[k] = pop->shape[slots[k]];
     }
-    /* Deformation.impact's speeds: n draws a step, one per particle; a pair shares its first
-     * member's (the partners follow their first members in `slots`). */
-    if (P->speed_atom_count) {
-        uniform_fill(speeds, P->pcg64, n, w->tmp);
-        for (int64_t k = 0; k < caught; k++) {
-            int64_t key = (k >= pairs && k < 2 * pairs) ? slots[k - pairs] : slots[k];
-            w->speed[k] = P->speed_atoms[(int64_t)(w->tmp[key] * (double)P->speed_atom_count)];
-        }
+    if (S > 1)
+        for (int64_t k = 0; k < caught; k++)
+            for (int64_t s = 0; s < S; s++) w->comp[k * S + s] = pop->composition[slots[k] * S + s];
+    mix_properties(P, caught, w->comp, w->mixed);
+
+    /* ImpactAngles.impact, then Deformation.impact's speeds: the approach factor of both. */
+    if (P->impact_angle) {
+        if (P->isotropic) caught_draws(P, rng->angles, n, slots, pairs, caught, w->tmp, w->S);
+        impact_angles(P, caught, w->S, w->tan, w->factor);
     } else {
-        for (int64_t k = 0; k < caught; k++) w->speed[k] = 1.0;
+        for (int64_t k = 0; k < caught; k++) w->tan[k] = 0.0, w->factor[k] = 1.0;
     }
-    deformation(P, caught, coating, w->H, w->V, position, w->speed, w->f, w->rad, w->strain,
-                T->counters);
+    if (P->speed_atom_count) {
+        caught_draws(P, rng->speeds, n, slots, pairs, caught, w->tmp, w->speed);
+        for (int64_t k = 0; k < caught; k++) {
+            w->speed[k] = P->speed_atoms[(int64_t)(w->speed[k] * (double)P->speed_atom_count)];
+            w->factor[k] *= w->speed[k];
+        }
+    }
+    deformation(P, caught, coating, w->H, w->V, w->position, w->factor, w->tan, w->mixed.ductile,
+                w->f, w->rad, w->strain, T->counters);
     for (int64_t k = 0; k < caught; k++) pop->shape[slots[k]] = w->f[k];
 
     if (P->hardening) {
-        for (int64_t k = 0; k < caught; k++) w->ss[k] = pop->species_strain[slots[k]];
-        hardening(P, caught, w->strain, w->ss, w->H);
+        for (int64_t k = 0; k < caught; k++)
+            for (int64_t s = 0; s < S; s++)
+                w->ss[k * S + s] = pop->species_strain[slots[k] * S + s];
+        hardening(P, caught, w->strain, w->ss, w->comp, w->H);
         for (int64_t k = 0; k < caught; k++) {
-            pop->species_strain[slots[k]] = w->ss[k];
+            for (int64_t s = 0; s < S; s++)
+                pop->species_strain[slots[k] * S + s] = w->ss[k * S + s];
             pop->hardness[slots[k]] = w->H[k];
         }
     }
 
-    if (P->welding) {
+    if (P->exposure_on) {
         for (int64_t k = 0; k < caught; k++) {
             w->x[k] = pop->exposed[slots[k]];
             w->S[k] = pop->surface_area[slots[k]];
         }
-        exposure(P, caught, w->rad, w->f, w->x, w->S);
+        exposure(P, caught, w->rad, w->f, w->x, w->S, w->before);
+        if (P->reoxidation) {
+            for (int64_t k = 0; k < caught; k++) w->last[k] = pop->last_impact[slots[k]];
+            reoxidation(P, caught, t, w->x, w->before, w->last, T->counters);
+            for (int64_t k = 0; k < caught; k++) pop->last_impact[slots[k]] = w->last[k];
+        }
         for (int64_t k = 0; k < caught; k++) {
             pop->exposed[slots[k]] = w->x[k];
             pop->surface_area[slots[k]] = w->S[k];
         }
     }
 
-    /* ForgingFracture.impact, then Engine.fracture with the split hooks of each process. */
     memset(w->fractured, 0, (size_t)caught);
     if (P->fracture) {
         for (int64_t k = 0; k < caught; k++) w->fs[k] = pop->formation_strain[slots[k]];
-        fracture_criterion(P, caught, w->strain, w->H, w->rad, w->f, w->fs, w->log_q,
-                           w->threshold, w->index, w->decision, T->counters);
-        for (int64_t k = 0; k < caught; k++) pop->formation_strain[slots[k]] = w->fs[k];
-        int64_t fractures = 0, *which = w->index;
-        for (int64_t k = 0; k < caught; k++) {
-            which[fractures] = k;
-            fractures += w->decision[k];
-        }
-        if (pop->n + fractures > pop->capacity) return ERR_CAPACITY;
-        /* Scratch the weld criterion below does not read (H, V, rad, f and x it does). */
-        double *V = w->draw, *f = w->position, *x = w->ss, *S = w->log_q;
-        for (int64_t q = 0; q < fractures; q++) {
-            int64_t s = slots[which[q]];
-            V[q] = pop->volume[s];
-            f[q] = pop->shape[s];
-            x[q] = P->welding ? pop->exposed[s] : 0.0;
-            S[q] = P->welding ? pop->surface_area[s] : 1.0;
-        }
-        fracture_events(P, fractures, V, f, x, S);
-        for (int64_t q = 0; q < fractures; q++) {
-            int64_t s = slots[which[q]];
-            pop->volume[s] = V[q];
-            pop->shape[s] = f[q];
-            if (P->welding) {
-                pop->exposed[s] = x[q];
-                pop->surface_area[s] = S[q];
-            }
-            pop->formation_strain[s] = 0.0; /* ForgingFracture.split */
-            w->fractured[which[q]] = 1;
-            copy_particle(&w->arrays, pop->n++, s); /* Population.duplicate */
-        }
-        T->fractures += pop->weight * (double)fractures;
+        int status = fracture_step(P, pop, w, caught, T);
+        if (status != OK) return status;
     }
 
-    /* ColdWelding.impact (A-A), then Engine.weld with the merge hooks of each process. */
-    int64_t welds = 0;
-    if (P->welding && pairs > 0) {
-        /* c = R_p f^(-1/3), Eq. 18, at the deformed shape (fractured particles do not weld). */
-        for (int64_t k = 0; k < 2 * pairs; k++) {
-            w->third[k] = cbrt(w->f[k]);
-            w->tmp[k] = w->rad[k] / w->third[k];
-        }
-        weld_criterion(P, pairs, coating, w->H, w->V, w->rad, w->tmp, w->x, w->speed, w->fractured,
-                       w->decision);
-        int64_t *which = w->index;
-        for (int64_t j = 0; j < pairs; j++) {
-            which[welds] = j;
-            welds += w->decision[j];
-        }
-        /* Gathered copies of both members (the per-caught arrays but rad and third are free
-         * by now).  Welders kept their volume and deformed shape: R_p and f^(1/3) are this
-         * step's. */
-        double *Va = w->draw, *Vb = w->position, *fa = w->H, *Ha = w->f, *Hb = w->V;
-        double *ea = w->strain, *eb = w->ss, *xa = w->x, *xb = w->S, *Sa = w->fs;
-        double *Sb = w->log_q, *share = w->threshold;
-        for (int64_t q = 0; q < welds; q++) {
-            int64_t j = which[q], a = slots[j], b = slots[j + pairs];
-            w->ra[q] = w->rad[j], w->rb[q] = w->rad[j + pairs];
-            w->ta[q] = w->third[j], w->tb[q] = w->third[j + pairs];
-            Va[q] = pop->volume[a], Vb[q] = pop->volume[b];
-            Ha[q] = pop->hardness[a], Hb[q] = pop->hardness[b];
-            ea[q] = P->hardening ? pop->species_strain[a] : 0.0;
-            eb[q] = P->hardening ? pop->species_strain[b] : 0.0;
-            xa[q] = pop->exposed[a], xb[q] = pop->exposed[b];
-            Sa[q] = pop->surface_area[a], Sb[q] = pop->surface_area[b];
-        }
-        weld_events(P, welds, Va, Vb, fa, w->ra, w->rb, w->ta, w->tb, Ha, Hb, ea, eb, xa, xb, Sa,
-                    Sb, share);
-        if (P->hardening) hardening_law_of(P, welds, ea, Ha); /* WorkHardening.merge: the law */
-        for (int64_t q = 0; q < welds; q++) {
-            int64_t a = slots[which[q]], b = slots[which[q] + pairs];
-            pop->volume[a] = Va[q];
-            pop->shape[a] = fa[q];
-            pop->hardness[a] = Ha[q];
-            if (P->hardening) pop->species_strain[a] = ea[q];
-            pop->exposed[a] = xa[q];
-            pop->surface_area[a] = Sa[q];
-            if (P->fracture) /* ForgingFracture.merge */
-                pop->formation_strain[a] =
-                    P->clock_since_formation ? 0.0
-                                             : (1 - share[q]) * pop->formation_strain[a] +
-                                                   share[q] * pop->formation_strain[b];
-            if (P->lamellae) pop->layers[a] += pop->layers[b]; /* LayerCounting.merge */
-            w->dead[b] = 1;
-        }
-        /* The removed partners in ascending order: those of the first members below m/2
-         * are m - i (descending, all <= m), those above m are m - i + n (descending, > m). */
-        int64_t low = 0;
-        while (low < welds && which[low] < wrapped) low++;
-        for (int64_t q = 0; q < welds; q++) {
-            int64_t from = q < low ? low - 1 - q : welds - 1 - (q - low);
-            w->removed[q] = slots[which[from] + pairs];
-        }
-        T->welds += pop->weight * (double)welds;
-    }
-    if (welds) remove_dead(pop, &w->arrays, w->dead, w->removed, welds);
-    return P->pairing ? rescale(pop, w, P->target) : OK;
+    int64_t welds = P->exposure_on && pairs > 0 ? weld_step(P, pop, w, pairs, coating, t, T) : 0;
+    if (welds) remove_dead(pop, &w->arrays, w->dead, w->removed,
+                           dead_list(w->dead, pop->n, w->removed));
+    (void)wrapped;
+    return P->pairing ? rescale(P, pop, w) : OK;
 }
 
 /* --- Engine.run between two output times ------------------------------------------------- */
@@ -770,43 +1125,58 @@ static double catch_rate(const Params *P, double coating) /* engine.catch_rate *
     return P->collision_frequency * trapped / P->powder_charge;
 }
 
-/* Scratch memory: 20 double, 3 int64 and 3 byte arrays of `capacity` each, 64-byte aligned.
- * The caller allocates it once, zeroed (the `dead` flags must start clear; every step
- * leaves them clear), and passes it to every call: fresh memory each call would be
- * paid for in page faults. */
-#define SCRATCH_ARRAYS 26
+/* Scratch memory: SCRATCH_SINGLE arrays of `capacity` elements (double, int64 or byte) and
+ * SCRATCH_WIDE of `capacity * species` doubles, 64-byte aligned.  The caller allocates it
+ * once, zeroed (the `dead` flags must start clear; every step leaves them clear), and
+ * passes it to every call: fresh memory each call would be paid for in page faults. */
+#define SCRATCH_DOUBLES 40
+#define SCRATCH_INTEGERS 7
+#define SCRATCH_BYTES 4
+#define SCRATCH_WIDE 4
 /* Each array's share, rounded to 64 bytes plus 64 x 5 more, so that arrays read at the
  * same index do not fall on the same cache sets (4 KiB aliasing). */
-static int64_t stride(int64_t capacity) { return (capacity * 8 + 63) / 64 * 64 + 320; }
+static int64_t stride(int64_t elements) { return (elements * 8 + 63) / 64 * 64 + 320; }
 
-int64_t masweep_scratch_bytes(int64_t capacity) { return SCRATCH_ARRAYS * stride(capacity) + 64; }
+int64_t masweep_scratch_bytes(int64_t capacity, int64_t species)
+{
+    return (SCRATCH_DOUBLES + SCRATCH_INTEGERS + SCRATCH_BYTES) * stride(capacity) +
+           SCRATCH_WIDE * stride(capacity * species) + 64;
+}
 
-static void carve(Work *w, unsigned char *memory, int64_t capacity)
+static void carve(Work *w, unsigned char *memory, int64_t capacity, int64_t species)
 {
     unsigned char *at = memory + (64 - (uintptr_t)memory % 64) % 64;
-    double **doubles[] = {&w->draw, &w->position, &w->H, &w->V, &w->f, &w->rad, &w->strain, &w->speed,
-                          &w->x, &w->S, &w->fs, &w->ss, &w->tmp, &w->log_q, &w->threshold,
-                          &w->third, &w->ra, &w->rb, &w->ta, &w->tb};
-    int64_t **integers[] = {&w->slots, &w->index, &w->removed};
-    unsigned char **bytes[] = {&w->fractured, &w->dead, &w->decision};
-    for (size_t i = 0; i < sizeof doubles / sizeof *doubles; i++, at += stride(capacity))
-        *doubles[i] = (double *)at;
-    for (size_t i = 0; i < sizeof integers / sizeof *integers; i++, at += stride(capacity))
+    Mixed *m = &w->mixed;
+    double **doubles[SCRATCH_DOUBLES] = {
+        &w->draw,      &w->position,  &w->H,      &w->V,        &w->f,         &w->rad,
+        &w->strain,    &w->x,         &w->S,      &w->before,   &w->last,      &w->fs,
+        &w->speed,     &w->factor,    &w->tan,    &w->tmp,      &w->log_q,     &w->threshold,
+        &w->third,     &w->share,     &w->ra,     &w->rb,       &w->ta,        &w->tb,
+        &w->Va,        &w->Vb,        &w->fa,     &w->Ha,       &w->Hb,        &w->xa,
+        &w->xb,        &w->Sa,        &w->Sb,     &m->ductile,  &m->tensile,   &m->delta,
+        &m->critical,  &m->prefactor, &m->power,  &m->dispersoid};
+    int64_t **integers[SCRATCH_INTEGERS] = {&w->slots, &w->index,    &w->removed, &w->into,
+                                            &w->gone,  &w->member_a, &w->member_b};
+    unsigned char **bytes[SCRATCH_BYTES] = {&w->fractured, &w->dead, &w->decision,
+                                            &w->encapsulated};
+    double **wide[SCRATCH_WIDE] = {&w->comp, &w->ss, &w->comp_b, &w->ss_b};
+    for (int i = 0; i < SCRATCH_DOUBLES; i++, at += stride(capacity)) *doubles[i] = (double *)at;
+    for (int i = 0; i < SCRATCH_INTEGERS; i++, at += stride(capacity))
         *integers[i] = (int64_t *)at;
-    for (size_t i = 0; i < sizeof bytes / sizeof *bytes; i++, at += stride(capacity))
-        *bytes[i] = at;
+    for (int i = 0; i < SCRATCH_BYTES; i++, at += stride(capacity)) *bytes[i] = at;
+    for (int i = 0; i < SCRATCH_WIDE; i++, at += stride(capacity * species))
+        *wide[i] = (double *)at;
 }
 
 /* Steps from time *t to t_end (the next output time), as Engine.run does.  Returns OK or a
  * negative error; *t is left at the time reached. */
-int masweep_advance(const Params *P, Pop *pop, bitgen_t *impacts, bitgen_t *pairing,
-                    bitgen_t *speeds, double *t,
-                    double t_end, Tally *T, unsigned char *memory)
+int masweep_advance(const Params *P, Pop *pop, Streams *rng, double *t, double t_end, Tally *T,
+                    unsigned char *memory)
 {
     Work w;
     int status = OK;
-    carve(&w, memory, pop->capacity);
-    w.arrays = arrays_of(pop);
+    carve(&w, memory, pop->capacity, P->species);
+    w.arrays = arrays_of(P, pop);
     while (status == OK) {
         if (pop->n < 1) {
             status = ERR_EMPTY;
@@ -827,7 +1197,7 @@ int masweep_advance(const Params *P, Pop *pop, bitgen_t *impacts, bitgen_t *pair
             dt = P->catch_probability / rate;
             p = P->catch_probability;
         }
-        status = step(P, pop, &w, impacts, pairing, speeds, p, coating, T);
+        status = step(P, pop, &w, rng, *t, p, coating, T);
         T->steps++;
         T->impacts_per_particle += p;
         *t = arrive ? t_end : *t + dt;

@@ -10,7 +10,7 @@ import numpy as np
 
 from model.engine.compiled import build
 from model.engine.compiled.gate import COUNTERS, HARDNESS_LAWS, READINGS, code
-from model.physics.collision import hertz_compliance
+from model.physics.collision import PLASTIC_COMPLIANCE_RATIO, hertz_compliance
 from model.physics.mills.speeds import caught_speed_atoms
 
 ERRORS = {
@@ -20,7 +20,7 @@ ERRORS = {
 }
 
 
-#: Scalars the kernel takes unchanged from the mill and from the (one) species.
+#: Scalars the kernel takes unchanged from the mill.
 MILL_PARAMS = (
     "ball_radius",
     "ball_density",
@@ -30,6 +30,7 @@ MILL_PARAMS = (
     "powder_charge",
     "packing_fraction",
 )
+#: Material properties of each species the kernel reads (Engine.props; derived ones too).
 MATERIAL_PARAMS = (
     "ductile",
     "hardness",
@@ -38,7 +39,21 @@ MATERIAL_PARAMS = (
     "saturation_hardness",
     "voce_strain",
     "tensile_strength",
+    "elastic_modulus",
+    "poisson_ratio",
+    "critical_j",
+    "critical_strain",
+    "dispersoid",
 )
+
+
+class _Species(ctypes.Structure):
+    """kernel.c's Species, field for field."""
+
+    _fields_ = [("law", ctypes.c_int64)] + [
+        (name, ctypes.c_double)
+        for name in (*MATERIAL_PARAMS, "delta", "log_crack_prefactor", "crack_exponent")
+    ]
 
 
 class _Params(ctypes.Structure):
@@ -48,22 +63,28 @@ class _Params(ctypes.Structure):
         [
             (name, ctypes.c_int64)
             for name in (
+                "species",
                 "hardening",
+                "exposure_on",
                 "welding",
+                "encapsulation",
                 "fracture",
+                "reoxidation",
+                "dispersoids",
+                "impact_angle",
                 "lamellae",
                 "pairing",
                 "pcg64",
-                "law",
                 "exposure",
                 "clock_since_formation",
                 "strength_flow",
                 "weld_zone",
+                "isotropic",
                 "target",
                 "speed_atom_count",
             )
         ]
-        + [("speed_atoms", ctypes.c_void_p)]
+        + [("speed_atoms", ctypes.c_void_p), ("of", ctypes.c_void_p)]
         + [
             (name, ctypes.c_double)
             for name in (
@@ -74,11 +95,12 @@ class _Params(ctypes.Structure):
                 "max_strain",
                 "rate_limit",
                 "matching",
-                "delta",
-                *MATERIAL_PARAMS,
-                "critical_strain",
-                "log_crack_prefactor",
-                "crack_exponent",
+                "compliance_factor",
+                "encapsulation_ratio",
+                "oxide_coverage_time",
+                "fixed_angle",
+                "friction",
+                "compliance_ratio",
             )
         ]
     )
@@ -89,9 +111,11 @@ POP_ARRAYS = (
     ("volume", "volume"),
     ("shape", "shape"),
     ("hardness", "hardness"),
+    ("composition", "composition"),
     ("species_strain", "species_strain"),
     ("surface_area", "surface_area"),
     ("exposed", "exposed_fraction"),
+    ("last_impact", "last_impact_time"),
     ("formation_strain", "formation_strain"),
     ("layers", "layers"),
 )
@@ -106,16 +130,24 @@ class _Pop(ctypes.Structure):
     ]
 
 
+#: What the kernel tallies into Engine.tally, in its order.
+TALLIES = ("impacts", "welds", "encapsulations", "fractures")
+
+
 class _Tally(ctypes.Structure):
-    _fields_ = [
-        ("impacts", ctypes.c_double),
-        ("welds", ctypes.c_double),
-        ("fractures", ctypes.c_double),
-        ("impacts_per_particle", ctypes.c_double),
+    _fields_ = [(name, ctypes.c_double) for name in (*TALLIES, "impacts_per_particle")] + [
         ("steps", ctypes.c_int64),
         ("particle_impacts", ctypes.c_int64),
         ("counters", ctypes.c_int64 * len(COUNTERS)),
     ]
+
+
+#: model.engine.streams' streams, in the kernel's order.
+STREAMS = ("impacts", "pairing", "angles", "speeds")
+
+
+class _Streams(ctypes.Structure):
+    _fields_ = [(name, ctypes.c_void_p) for name in STREAMS]
 
 
 # --- loading -------------------------------------------------------------------------------
@@ -143,19 +175,18 @@ def library():
         lib.masweep_advance.argtypes = [
             ctypes.POINTER(_Params),
             ctypes.POINTER(_Pop),
-            ctypes.c_void_p,
-            ctypes.c_void_p,
-            ctypes.c_void_p,
+            ctypes.POINTER(_Streams),
             ctypes.POINTER(ctypes.c_double),
             ctypes.c_double,
             ctypes.POINTER(_Tally),
             ctypes.c_void_p,
         ]
         lib.masweep_scratch_bytes.restype = ctypes.c_int64
-        lib.masweep_scratch_bytes.argtypes = [ctypes.c_int64]
-        sizes = (ctypes.c_int64 * 3)()
+        lib.masweep_scratch_bytes.argtypes = [ctypes.c_int64, ctypes.c_int64]
+        structs = (_Params, _Pop, _Tally, _Species, _Streams)
+        sizes = (ctypes.c_int64 * len(structs))()
         lib.masweep_struct_sizes(sizes)
-        expected = [ctypes.sizeof(s) for s in (_Params, _Pop, _Tally)]
+        expected = [ctypes.sizeof(s) for s in structs]
         if list(sizes) != expected:  # kernel.c and this module disagree: never run it
             _failure = (
                 f"kernel.c's structs ({list(sizes)} bytes) differ from stepper.py's ({expected})"
@@ -183,13 +214,15 @@ class CompiledStepper:
     def __init__(self, engine):
         self.engine = engine
         self.lib = library()
-        self.params = _params(engine)
-        # Deformation's speeds (docs/model.md 5.5), kept alive for the kernel to read.
+        self.species = _species(engine)  # kept alive for the kernel to read, as are these:
+        self.params = _params(engine, self.species)
+        # Deformation's speeds (docs/model.md 5.5).
         atoms = caught_speed_atoms(engine.scene.mill)
         self.speed_atoms = None if atoms is None else np.ascontiguousarray(atoms, dtype=np.float64)
         if self.speed_atoms is not None:
             self.params.speed_atoms = self.speed_atoms.ctypes.data
             self.params.speed_atom_count = len(self.speed_atoms)
+        self.streams = _Streams(*(_bitgen(engine.streams[name]) for name in STREAMS))
         pop = engine.pop
         # n <= 2 target after each step and fractures at most double it within one.
         pop._reserve(4 * engine.target + 4)
@@ -198,7 +231,9 @@ class CompiledStepper:
         self.pop = _Pop()
         self._bind_arrays()
         # The kernel's scratch, allocated once and zeroed (kernel.c, masweep_scratch_bytes).
-        self.scratch = np.zeros(self.lib.masweep_scratch_bytes(self.capacity), dtype=np.uint8)
+        self.scratch = np.zeros(
+            self.lib.masweep_scratch_bytes(self.capacity, engine.species), dtype=np.uint8
+        )
 
     def _bind_arrays(self):
         pop = self.engine.pop
@@ -219,13 +254,10 @@ class CompiledStepper:
         self._bind_arrays()  # cheap, and safe should anything have reallocated them
         self.pop.n, self.pop.weight, self.pop.merged_away = pop.n, pop.weight, pop.merged_away
         tally, time = _Tally(), ctypes.c_double(t)
-        streams = engine.streams
         status = self.lib.masweep_advance(
             ctypes.byref(self.params),
             ctypes.byref(self.pop),
-            _bitgen(streams["impacts"]),
-            _bitgen(streams["pairing"]),
-            _bitgen(streams["speeds"]),
+            ctypes.byref(self.streams),
             ctypes.byref(time),
             t_end,
             ctypes.byref(tally),
@@ -236,7 +268,7 @@ class CompiledStepper:
                 f"compiled kernel: {ERRORS.get(status, status)} at t = {time.value} s"
             )
         pop.n, pop.weight, pop.merged_away = self.pop.n, self.pop.weight, self.pop.merged_away
-        for key in ("impacts", "welds", "fractures"):
+        for key in TALLIES:
             engine.tally[key] += getattr(tally, key)
         engine.impacts_per_particle += tally.impacts_per_particle
         engine.steps += tally.steps
@@ -246,44 +278,65 @@ class CompiledStepper:
                 engine.counters[name] += value
 
 
-def _params(engine) -> _Params:
-    """The kernel's parameters, computed as the processes compute them (same rounding)."""
-    scene, physics = engine.scene, engine.scene.physics
-    species = {name: values[0] for name, values in engine.props.items()}
-    m = 1.0 / species["hardening_exponent"]
-    prefactor = critical_strain = 0.0
-    if scene.has("fracture"):  # the terms of log_critical_crack_length not varying per particle
-        prefactor = (
-            np.log(species["critical_j"])  # critical_j and critical_strain: ForgingFracture.derives
-            + m * np.log(species["strength_coefficient"])
-            - np.log(np.pi)
-            - 0.5 * np.log(m)
+def _species(engine):
+    """kernel.c's Species of each species, computed as the processes compute them."""
+    scene, props = engine.scene, engine.props
+    compliance = np.pi if scene.physics.compliance == "printed" else 1.0  # ColdWelding.allocate
+    fracture = scene.has("fracture")
+    table = (_Species * engine.species)()
+    for s, species in enumerate(scene.powder):
+        value = {name: float(props[name][s]) for name in MATERIAL_PARAMS if name in props}
+        m = 1.0 / value["hardening_exponent"]
+        if fracture:  # the terms of log_critical_crack_length that do not vary per particle
+            value["log_crack_prefactor"] = (
+                np.log(value["critical_j"])  # critical_j, critical_strain: ForgingFracture.derives
+                + m * np.log(value["strength_coefficient"])
+                - np.log(np.pi)
+                - 0.5 * np.log(m)
+            )
+        table[s] = _Species(
+            law=code(HARDNESS_LAWS, species.hardness_law),
+            delta=compliance * hertz_compliance(value["elastic_modulus"], value["poisson_ratio"]),
+            crack_exponent=m,
+            **value,
         )
-        critical_strain = species["critical_strain"]
-    compliance = np.pi if physics.compliance == "printed" else 1.0  # as ColdWelding.allocate
+    return table
+
+
+def _params(engine, species) -> _Params:
+    """The kernel's parameters, computed as the processes compute them (same rounding)."""
+    scene, physics, mill = engine.scene, engine.scene.physics, engine.scene.mill
     return _Params(
+        species=engine.species,
         hardening=scene.has("hardening"),
+        exposure_on=scene.has("welding") or scene.has("encapsulation"),
         welding=scene.has("welding"),
+        encapsulation=scene.has("encapsulation"),
         fracture=scene.has("fracture"),
+        reoxidation=scene.has("reoxidation"),
+        dispersoids=scene.has("dispersoids"),
+        impact_angle=scene.has("impact_angle"),
         lamellae=scene.has("lamellae"),
         pairing=engine.pairing,
         pcg64=type(engine.streams["impacts"].bit_generator) is np.random.PCG64,
-        law=code(HARDNESS_LAWS, scene.powder[0].hardness_law),
         exposure=code(READINGS["exposure"], physics.exposure),
         clock_since_formation=physics.fracture_clock == "since_formation",
         strength_flow=physics.strength == "flow",
         weld_zone=physics.weld_region == "plastic_zone",
+        isotropic=mill.impact_angle_distribution == "isotropic",
         target=engine.target,
+        of=ctypes.addressof(species),
         catch_probability=scene.numerics.catch_probability,
-        velocity=scene.mill.impact_velocity,
+        velocity=mill.impact_velocity,
         mean_density=engine.mean_density,
         max_strain=physics.max_impact_strain,
         rate_limit=physics.dynamic_strain_rate_limit,
         matching=physics.matching_constant,
-        delta=compliance * hertz_compliance(species["elastic_modulus"], species["poisson_ratio"]),
-        critical_strain=critical_strain,
-        log_crack_prefactor=prefactor,
-        crack_exponent=m,
-        **{name: getattr(scene.mill, name) for name in MILL_PARAMS},
-        **{name: species[name] for name in MATERIAL_PARAMS},
+        compliance_factor=np.pi if physics.compliance == "printed" else 1.0,
+        encapsulation_ratio=physics.encapsulation_hardness_ratio,
+        oxide_coverage_time=physics.oxide_coverage_time,
+        fixed_angle=mill.impact_angle,
+        friction=mill.friction_coefficient,
+        compliance_ratio=PLASTIC_COMPLIANCE_RATIO,
+        **{name: getattr(mill, name) for name in MILL_PARAMS},
     )

@@ -1,0 +1,51 @@
+"""Weighted statistics of the population (model/processes/weighted.py): quantiles and the
+size histogram from one sort, against values worked out by hand and against numpy."""
+
+import numpy as np
+import pytest
+
+from model.processes.weighted import Sorted, weighted_mean, weighted_quantiles
+
+
+def test_midpoint_quantiles_by_hand():
+    # weights 1, 2, 1 at 10, 20, 30: midpoints 0.125, 0.5, 0.875 of the total 4
+    values, weights = np.array([30.0, 10.0, 20.0]), np.array([1.0, 1.0, 2.0])
+    np.testing.assert_allclose(
+        weighted_quantiles(values, weights, [0.125, 0.5, 0.6875, 0.9]), [10.0, 20.0, 25.0, 30.0]
+    )
+
+
+def test_tied_values_give_the_same_quantiles_in_any_order():
+    """Particles of one hardness (to rounding) and unequal volume (a constant law, the media
+    cap): the midpoint rule depends on the order of ties, so ties are ordered by weight."""
+    values = np.array([1.0, 2.0, 2.0 * (1 + 1e-15), 2.0 * (1 - 1e-15), 3.0])  # to rounding
+    weights = np.array([1.0, 5.0, 0.5, 2.0, 1.0])
+    reference = weighted_quantiles(values, weights, [0.1, 0.2, 0.5, 0.9])
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        order = rng.permutation(len(values))
+        np.testing.assert_allclose(
+            weighted_quantiles(values[order], weights[order], [0.1, 0.2, 0.5, 0.9]),
+            reference,
+            rtol=1e-14,
+        )
+    # by hand, of the total 9.5: 1 at midpoint 0.5, the ties by weight 0.5, 2, 5 at 1.25, 2.5,
+    # 6; q = 0.1 is 0.95 of 9.5, so 1 + (0.95 - 0.5) / (1.25 - 0.5) (5 first would give 1.15)
+    assert reference[0] == pytest.approx(1.6)
+
+
+def test_the_histogram_is_numpys_of_the_values_clipped_into_the_bins():
+    rng = np.random.default_rng(1)
+    edges = np.logspace(-8, -2, 61)
+    values = 10.0 ** rng.uniform(-9, -1, 5000)  # a tenth below the bins and a tenth above
+    values[:50] = edges[rng.integers(0, 61, 50)]  # values on edges: [e_i, e_i+1)
+    weights = rng.uniform(0.1, 2.0, 5000)
+    clipped = np.clip(values, edges[0], edges[-1] * (1 - 1e-12))
+    expected, _ = np.histogram(clipped, bins=edges, weights=weights)
+    np.testing.assert_allclose(Sorted(values, weights).histogram(edges), expected, rtol=1e-12)
+    assert Sorted(values, weights).histogram(edges).sum() == pytest.approx(weights.sum())
+
+
+def test_weighted_mean_stays_within_the_values():
+    values = np.full(3, 0.1)
+    assert weighted_mean(values, np.array([1.0, 2.0, 3.0])) == 0.1
