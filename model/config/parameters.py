@@ -202,6 +202,12 @@ NUMERICS_FIELDS: dict[str, Field] = {
         "compiled",
         "numpy",
     ),
+    "species_shares": _choice(
+        "simulation particles per species at the start: 'equal' shares (per-species weights) "
+        "or shares by 'number' of real particles (one common weight)",
+        "equal",
+        "number",
+    ),
 }
 
 PHYSICS_FIELDS: dict[str, Field] = {
@@ -256,4 +262,9 @@ PHYSICS_DEFAULTS = {
 }
 
 # README, "Accuracy and cost"
-NUMERICS_DEFAULTS = {"particles": 4096, "catch_probability": 0.25, "kernel": "auto"}
+NUMERICS_DEFAULTS = {
+    "particles": 4096,
+    "catch_probability": 0.25,
+    "kernel": "auto",
+    "species_shares": "equal",
+}

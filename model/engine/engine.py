@@ -32,17 +32,24 @@ from model.engine import outputs
 from model.engine.compiled.gate import ARRIVAL_TOLERANCE, unsupported
 from model.engine.compiled.stepper import CompiledStepper, failure, library
 from model.engine.context import StepContext
-from model.engine.population import Population, mix
+from model.engine.pairing import draw_m, uniform_pairs, weighted_pairs
+from model.engine.population import MULTIPLICITY, Population, mix
 from model.engine.streams import make_streams
 from model.physics.contact import centre_approach
 from model.physics.geometry import fractured_shape, welded_shape
 from model.processes.base import Var
 from model.processes.common import radius
 
+#: The largest weight a species takes relative to the lightest ("equal" shares): beyond it a
+#: finer species keeps more than its share.  The lighter members of a group share its
+#: leader's collision, and the remainder of a leader's pieces is written in up to log2 of
+#: it particles (docs/model.md 3.5).
+MAX_MULTIPLICITY = 256.0
 #: Material properties held as per-species vectors (booleans as 0/1).
 SPECIES_PROPERTIES = tuple(MATERIAL_FIELDS)
-#: Population arrays the engine allocates itself (composition with two or more species).
-ENGINE_STATE = ("volume", "shape", "hardness", "composition")
+#: Population arrays the engine allocates itself (composition with two or more species,
+#: multiplicity where the species have weights of their own).
+ENGINE_STATE = ("volume", "shape", "hardness", "composition", MULTIPLICITY)
 
 
 class Engine:
@@ -60,6 +67,11 @@ class Engine:
         self.counters: dict[str, int] = {}
         self.tally = {"impacts": 0.0, "welds": 0.0, "encapsulations": 0.0, "fractures": 0.0}
         self._freed: list[np.ndarray] = []
+        # a leader's pieces this step (Engine._split_leaders), the slots that welded and the
+        # fragments of those that fractured: what _join_pieces needs
+        self._families: list[list[int]] = []
+        self._welded: set[int] = set()
+        self._fragments: dict[int, int] = {}
         self.processes = [cls(self) for cls in process_classes(scene.effects)]
         # Without welds or fractures the population never changes: no pairing, no rescaling.
         self.pairing = any(EFFECTS[name].changes_population for name in scene.effects)
@@ -75,11 +87,14 @@ class Engine:
     # --- set-up ------------------------------------------------------------------------
 
     def _initial_population(self) -> Population:
-        """Equal-weight particles, apportioned between species by number of real particles.
+        """Simulation particles apportioned between species by `numerics.species_shares`.
 
-        With a whole number of simulation particles per species and one common weight,
-        each species' initial particle volume is adjusted (by a relative 1/n_s at most)
-        so that the species masses are exactly the requested shares of the charge.
+        "number": one common weight, so each species takes particles in proportion to its
+        number of real particles.  "equal": each species a weight of its own, its
+        multiplicity (a power of two, the lightest 1) the nearest to an equal share of the
+        particles.  With a whole number of simulation particles per species, each species'
+        initial particle volume is adjusted (by a relative 1/n_s at most) so that the
+        species masses are exactly the requested shares of the charge.
         """
         scene = self.scene
         fractions = np.array([s.volume_fraction for s in scene.powder])
@@ -87,11 +102,15 @@ class Engine:
         mass = scene.mill.powder_charge * fractions * density / np.sum(fractions * density)
         volume = 4.0 / 3.0 * np.pi * np.array([s.particle_radius for s in scene.powder]) ** 3
         real = mass / (density * volume)
-        counts = _apportion(self.target, real / np.sum(real))
-        weight = float(np.sum(real) / self.target)
-        volume = mass / (density * weight * counts)
+        multiplicity = species_multiplicities(real, scene.numerics.species_shares)
+        units = real / multiplicity  # real particles in units of the lightest weight
+        counts = _apportion(self.target, units / np.sum(units))
+        weight = float(np.sum(units) / self.target)
+        volume = mass / (density * weight * multiplicity * counts)
         species = np.repeat(np.arange(self.species), counts)
         pop = Population(self.target, self.species, weight)
+        if np.any(multiplicity != 1.0):
+            pop.allocate(MULTIPLICITY, multiplicity[species], "engine")
         pop.allocate("volume", volume[species], "engine")
         pop.allocate("shape", np.array([s.shape_factor for s in scene.powder])[species], "engine")
         pop.allocate("hardness", self.props["hardness"][species], "engine")
@@ -113,6 +132,9 @@ class Engine:
     def coating_hardness(self) -> float:
         """Volume-weighted mean hardness of the powder: the hardness of the coating."""
         pop = self.pop
+        if MULTIPLICITY in pop:  # the powder each particle holds
+            held = pop[MULTIPLICITY] * pop.volume
+            return float(np.sum(held * pop["hardness"]) / np.sum(held))
         return float(np.sum(pop.volume * pop["hardness"]) / np.sum(pop.volume))
 
     def catch_rate(self, coating_hardness: float) -> float:
@@ -147,35 +169,75 @@ class Engine:
             t += dt
 
     def _step(self, t, p, coating_hardness):
-        n = self.pop.n
+        pop = self.pop
+        n = pop.n
         draw = self.streams["impacts"].random(n)
+        self._families = []
         if self.pairing:
-            index = np.arange(n)
-            partner = (int(self.streams["pairing"].integers(n)) - index) % n
-            firsts = np.flatnonzero((index < partner) & (draw < p))
-            singles = np.flatnonzero((index == partner) & (draw < p))
-            slots = np.concatenate((firsts, partner[firsts], singles))
-            key = np.concatenate((firsts, firsts, singles))  # pair members share their draws
-            pairs = len(firsts)
+            weighted = MULTIPLICITY in pop
+            multiplicity = pop[MULTIPLICITY] if weighted else None
+            m, padded = draw_m(multiplicity, n, self.streams["pairing"])
+            pairs = weighted_pairs(multiplicity, m, padded) if weighted else uniform_pairs(n, m)
+            caught = draw[pairs.key] < p
+            leaders, second = pairs.first[caught], pairs.second[caught]
+            singles = pairs.singles[draw[pairs.singles] < p]
+            first, pieces, piece_keys = leaders, np.zeros(0, dtype=int), np.zeros(0, dtype=int)
+            if weighted:
+                first, pieces, piece_keys = self._split_leaders(leaders, second, pairs.leftover)
+            slots = np.concatenate((first, second, singles, pieces))
+            # pair members share their draws (in a group: the leader's)
+            key = np.concatenate((leaders, leaders, singles, piece_keys))
+            count = len(first)
         else:
             slots = key = np.flatnonzero(draw < p)
-            pairs = 0
-        ctx = StepContext(self, t, slots, pairs, key, draw[key] / p, coating_hardness)
-        self.tally["impacts"] += self.pop.weight * len(slots)
+            count = 0
+        ctx = StepContext(self, t, slots, count, key, draw[key] / p, coating_hardness)
+        self.tally["impacts"] += pop.real_total(slots)
         self.steps += 1
         self.particle_impacts += len(slots)
         for process in self.processes:
             process.impact(ctx)
+        if self._families:
+            self._join_pieces()
         if self._freed:
             self.pop.remove(np.concatenate(self._freed))
             self._freed = []
         if self.pairing:
             self.pop.rescale(self.target, self._size_order)
 
+    def _split_leaders(self, leaders, second, leftover):
+        """A leader meets each lighter member of its group with a piece of itself the size
+        of that member's block: the first piece keeps the leader's slot, the others and the
+        units no member meets (`leftover`, a piece without a partner) are copies appended.
+        Returns the pairs' first slots and the partnerless pieces with their leaders."""
+        pop = self.pop
+        multiplicity = pop[MULTIPLICITY]
+        size = multiplicity[second].copy()  # each piece the size of its member's block
+        repeated = np.zeros(len(leaders), dtype=bool)
+        repeated[1:] = leaders[1:] == leaders[:-1]
+        first = leaders.copy()
+        first[repeated] = pop.duplicate(leaders[repeated])
+        heads = leaders[~repeated]
+        lone = heads[leftover[heads] > 0]
+        pieces = pop.duplicate(lone)
+        multiplicity = pop[MULTIPLICITY]  # duplicate may have moved the arrays
+        multiplicity[first] = size
+        multiplicity[pieces] = leftover[lone]
+        # the families of pieces that share one leader's collision and state
+        extra = dict(zip(lone.tolist(), pieces.tolist(), strict=True))
+        for group in np.split(first, np.flatnonzero(~repeated)[1:]) if len(first) else []:
+            family = group.tolist() + ([extra[group[0]]] if group[0] in extra else [])
+            if len(family) > 1:
+                self._families.append(family)
+        return first, pieces, lone
+
     def _size_order(self) -> np.ndarray:
-        """Particles sorted by main species, then volume: neighbours to merge pairwise."""
+        """Particles sorted by multiplicity, main species, then volume: neighbours to merge
+        pairwise."""
         pop = self.pop
         main = np.argmax(pop["composition"], axis=1) if "composition" in pop else np.zeros(pop.n)
+        if MULTIPLICITY in pop:
+            return np.lexsort((pop.volume, main, pop[MULTIPLICITY]))
         return np.lexsort((pop.volume, main))
 
     def count(self, name: str, mask) -> None:
@@ -188,14 +250,16 @@ class Engine:
         pop = self.pop
         slots = ctx.slots[positions]
         parent = pop.take(slots)
-        self.tally["fractures"] += pop.weight * len(slots)
+        self.tally["fractures"] += pop.real_total(slots)
         _, shape = fractured_shape(radius(parent["volume"]), parent["shape"])
         pop.volume[slots] = 0.5 * parent["volume"]
         pop["shape"][slots] = shape
         ctx.fractured[positions] = True
         for process in self.processes:
             process.split(ctx, slots, parent)
-        pop.duplicate(slots)  # the second fragment, identical to the first
+        fragments = pop.duplicate(slots)  # the second fragment, identical to the first
+        if self._families:
+            self._fragments.update(zip(slots.tolist(), fragments.tolist(), strict=True))
 
     def weld(self, ctx, first, second, encapsulated) -> None:
         """Join the caught particles at positions `first` and `second` pairwise.
@@ -206,13 +270,38 @@ class Engine:
         pop = self.pop
         into, gone = ctx.slots[first], ctx.slots[second]
         a, b = pop.take(into), pop.take(gone)
-        encapsulations = int(np.count_nonzero(encapsulated))
-        self.tally["welds"] += pop.weight * (len(into) - encapsulations)
-        self.tally["encapsulations"] += pop.weight * encapsulations
+        # a pair's members are of one multiplicity
+        self.tally["welds"] += pop.real_total(into[~encapsulated])
+        self.tally["encapsulations"] += pop.real_total(into[encapsulated])
         self._merge_core(a, b, into)
         for process in self.processes:
             process.merge(ctx, a, b, into, encapsulated)
         self._freed.append(gone)
+        if self._families:
+            self._welded.update(into.tolist() + gone.tolist())
+
+    def _join_pieces(self) -> None:
+        """The pieces of a leader that did not weld are one particle again (they shared its
+        collision and are identical; if it fractured, so are their fragments): the first
+        takes their multiplicities, summed and written as powers of two (one particle
+        each), and the others are freed."""
+        pop = self.pop
+        for family in self._families:
+            unwelded = [slot for slot in family if slot not in self._welded]
+            joined = [unwelded]
+            if unwelded and unwelded[0] in self._fragments:
+                joined.append([self._fragments[slot] for slot in unwelded])
+            for pieces in joined:
+                if not pieces:
+                    continue
+                multiplicity = pop[MULTIPLICITY]
+                total = int(np.sum(multiplicity[pieces]))
+                self._freed.append(np.asarray(pieces[1:], dtype=int))
+                powers = [1 << bit for bit in range(total.bit_length()) if total >> bit & 1]
+                multiplicity[pieces[0]] = powers[-1]
+                copies = pop.duplicate(np.full(len(powers) - 1, pieces[0]))
+                pop[MULTIPLICITY][copies] = powers[-2::-1]
+        self._families, self._welded, self._fragments = [], set(), {}
 
     def _merge_core(self, a, b, into):
         pop = self.pop
@@ -297,6 +386,17 @@ def _apportion(total: int, fractions) -> np.ndarray:
     for i in range(total - counts.sum()):
         counts[order[i % len(order)]] += 1
     return counts
+
+
+def species_multiplicities(real, shares: str) -> np.ndarray:
+    """Each species' multiplicity: 1 for all with shares by "number"; for "equal" shares, the
+    weight an equal share would give it (real particles over N / species) relative to the
+    lightest, rounded to a power of two (pieces of a heavier particle must fit lighter ones
+    exactly, model/engine/pairing.py) and at most MAX_MULTIPLICITY."""
+    real = np.asarray(real, dtype=float)
+    if shares == "number" or len(real) == 1:
+        return np.ones(len(real))
+    return np.minimum(2.0 ** np.round(np.log2(real / np.min(real))), MAX_MULTIPLICITY)
 
 
 def choose_kernel(scene) -> tuple[str, str]:

@@ -36,6 +36,11 @@ def core_outputs(engine) -> dict[str, Var]:
         outputs["composite_fraction"] = Var(
             ("time",), "1", "volume fraction of powder in particles of two or more species"
         )
+        outputs["species_d50"] = Var(
+            ("time", "species"),
+            "m",
+            "median diameter of the particles holding each species, weighted by its volume",
+        )
     return outputs
 
 
@@ -115,14 +120,17 @@ def record_core(engine, out, k) -> None:
         hardness, held, [0.1, 0.5, 0.9]
     )
     out["shape_factor_mean"][k] = weighted_mean(pop["shape"], held)
-    out["particles_per_kg"][k] = pop.weight * pop.n / engine.scene.mill.powder_charge
+    out["particles_per_kg"][k] = pop.real_count() / engine.scene.mill.powder_charge
     out["mass"][k] = species_mass(engine)
     out["size_distribution"][k] = sizes.histogram(SIZE_BIN_EDGES) / sizes.cumulative[-1]
     out["impacts_per_particle"][k] = engine.impacts_per_particle
     out["impact_interval"][k] = 1.0 / engine.catch_rate(engine.coating_hardness())
     if engine.species > 1:
-        mixed = np.max(pop["composition"], axis=1) < 1.0 - 1e-12
+        composition = pop["composition"]
+        mixed = np.max(composition, axis=1) < 1.0 - 1e-12
         out["composite_fraction"][k] = np.sum(held[mixed]) / np.sum(held)
+        for s in range(engine.species):  # the diameters' one sort serves each species too
+            out["species_d50"][k, s] = sizes.quantiles_by(held * composition[:, s], [0.5])[0]
 
 
 def coordinates(engine, times) -> dict:

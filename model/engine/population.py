@@ -1,19 +1,22 @@
-"""The population: simulation particles of equal weight, held as parallel numpy arrays.
+"""The population: simulation particles held as parallel numpy arrays.
 
-Every simulation particle stands for the same number `weight` of identical real
-particles, so pairing particles uniformly pairs real particles uniformly (number-correct
-kinetics), and welds and fractures are exact:
+Every simulation particle stands for `weight` identical real particles, times its
+`multiplicity` where the species have weights of their own (a power of two per particle,
+the lightest 1; docs/model.md 3.5).  Pairing follows real particles by number
+(model/engine/pairing.py), and welds and fractures are exact:
 
 - a fracture turns one simulation particle into two, each with half the volume;
-- a weld turns two into one holding both volumes (and species volumes).
+- a weld turns two of one multiplicity into one holding both volumes (and species
+  volumes); a heavier particle meets lighter ones through pieces of itself, split off for
+  the step (Engine._split_leaders) and joined again unless they welded.
 
 The number of simulation particles `n` therefore drifts; `rescale` keeps it between
 target/2 and 2 target (docs/model.md, "Population scheme"):
 
 - below target/2 every particle is split into two of half the weight (exact);
-- above 2 target, neighbours in (main species, size) are merged in pairs into one of
-  double the weight carrying their mean particle: the mean volume and species volumes
-  (so powder mass per species and the real particle count stay exact) and the
+- above 2 target, neighbours in (multiplicity, main species, size) are merged in pairs into
+  one of double the weight carrying their mean particle: the mean volume and species
+  volumes (so powder mass per species and the real particle count stay exact) and the
   volume-weighted mean of every other state.  This smooths the distribution at the
   spacing of neighbours, a bias that falls as the population grows.
 """
@@ -21,8 +24,9 @@ target/2 and 2 target (docs/model.md, "Population scheme"):
 import numpy as np
 
 #: Arrays holding per-particle amounts (they add in a merge); every other array is
-#: intensive and merges as the volume-weighted mean.
+#: intensive and merges as the volume-weighted mean (multiplicity: of equal values).
 EXTENSIVE = ("volume",)
+MULTIPLICITY = "multiplicity"
 
 
 def mix(a, b, share):
@@ -129,7 +133,45 @@ class Population:
             self.duplicate(np.arange(self.n))
             self.weight *= 0.5
         while self.n > 2 * target:
-            self._merge_neighbours(order_key())
+            if MULTIPLICITY not in self._arrays:
+                self._merge_neighbours(order_key())
+            elif not self._merge_classes(order_key()):
+                return  # every class holds one particle: nothing to merge
+
+    def _merge_classes(self, order) -> bool:
+        """_merge_neighbours within each multiplicity (a run of `order`): merged pairs take
+        twice the multiplicity, the common weight stays; a class of one is left alone.
+        False where every class holds one particle."""
+        multiplicity = self._arrays[MULTIPLICITY]
+        classes = multiplicity[order]
+        starts = np.flatnonzero(np.concatenate(([True], classes[1:] != classes[:-1])))
+        first, second, gone = [], [], []
+        for start, end in zip(starts, np.append(starts[1:], len(order)), strict=True):
+            run = order[start:end]
+            if len(run) < 2:
+                continue
+            if len(run) % 2:  # the last three into one: all three volumes, one weight lost
+                *run, third = run
+                self._absorb(run[-1], third)
+                self.merged_away += self.weight * multiplicity[third]
+                gone.append(third)
+            first.append(run[0::2])
+            second.append(run[1::2])
+        if not first:
+            return False
+        first, second = np.concatenate(first), np.concatenate(second)
+        self._absorb(first, second, mean=True)
+        multiplicity[first] *= 2.0
+        self.remove(np.concatenate((second, np.asarray(gone, dtype=int))))
+        self.normalise()
+        return True
+
+    def normalise(self) -> None:
+        """The lightest multiplicity 1: the rest and the weight rescaled by powers of two."""
+        lightest = float(np.min(self[MULTIPLICITY]))
+        if lightest != 1.0:
+            self[MULTIPLICITY][...] /= lightest
+            self.weight *= lightest
 
     def _merge_neighbours(self, order) -> None:
         """Merge neighbours in `order` pairwise into particles of double weight.
@@ -163,6 +205,27 @@ class Population:
 
     # --- totals ----------------------------------------------------------------------------
 
+    def real(self, slots=slice(None)) -> np.ndarray:
+        """Real particles each simulation particle at `slots` stands for."""
+        if MULTIPLICITY in self._arrays:
+            return self.weight * self[MULTIPLICITY][slots]
+        return np.full(np.shape(self["volume"][slots]), self.weight)
+
+    def real_total(self, slots) -> float:
+        """Real particles the simulation particles at `slots` stand for, together (exactly:
+        the common weight times a sum of whole numbers)."""
+        if MULTIPLICITY in self._arrays:
+            return self.weight * float(np.sum(self[MULTIPLICITY][slots]))
+        return self.weight * len(slots)
+
+    def real_count(self) -> float:
+        """Real particles in all."""
+        if MULTIPLICITY in self._arrays:
+            return self.weight * float(np.sum(self[MULTIPLICITY]))
+        return self.weight * self.n
+
     def held_volume(self) -> np.ndarray:
-        """Powder volume each simulation particle holds, weight x V (m^3)."""
+        """Powder volume each simulation particle holds, weight x multiplicity x V (m^3)."""
+        if MULTIPLICITY in self._arrays:
+            return self.weight * self[MULTIPLICITY] * self["volume"]
         return self.weight * self._arrays["volume"][: self.n]

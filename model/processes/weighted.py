@@ -26,13 +26,18 @@ class Sorted:
             # group + weight / (1.01 max): one float that orders by group, then weight
             order = order[np.argsort(group + w / (1.01 * np.max(w)))]
             v = values[order]
-        self.values, self.weights = v, weights[order]
+        self.order, self.values, self.weights = order, v, weights[order]
         self.cumulative = np.cumsum(self.weights)
 
     def quantiles(self, quantiles) -> np.ndarray:
         """Weighted quantiles, by the midpoint rule on the sorted values."""
-        midpoints = (self.cumulative - 0.5 * self.weights) / self.cumulative[-1]
-        return np.interp(quantiles, midpoints, self.values)
+        return _midpoint_quantiles(self.values, self.weights, self.cumulative, quantiles)
+
+    def quantiles_by(self, weights, quantiles) -> np.ndarray:
+        """The same values' quantiles under other (not all zero) weights, such as a
+        species' share of each particle, in the order of this sort."""
+        w = weights[self.order]
+        return _midpoint_quantiles(self.values, w, np.cumsum(w), quantiles)
 
     def histogram(self, edges) -> np.ndarray:
         """Weight in each bin [e_i, e_i+1) of ascending `edges`, values below the first edge
@@ -40,6 +45,11 @@ class Sorted:
         below = np.searchsorted(self.values, edges[1:-1], "left")
         cumulative = np.concatenate(([0.0], self.cumulative))
         return np.diff(cumulative[np.concatenate(([0], below, [len(self.values)]))])
+
+
+def _midpoint_quantiles(values, weights, cumulative, quantiles) -> np.ndarray:
+    midpoints = (cumulative - 0.5 * weights) / cumulative[-1]
+    return np.interp(quantiles, midpoints, values)
 
 
 def weighted_quantiles(values, weights, quantiles) -> np.ndarray:

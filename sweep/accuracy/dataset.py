@@ -7,7 +7,7 @@ import xarray as xr
 
 from model import MODEL_VERSION
 from model.engine.engine import output_times
-from sweep.accuracy.plan import QUANTITIES, RADIAL_NOTE, RESOLUTION, TOLERANCE, Plan
+from sweep.accuracy.plan import RADIAL_NOTE, RESOLUTION, TOLERANCE, Plan
 from sweep.accuracy.statistics import Row
 
 # --- the dataset ----------------------------------------------------------------------------
@@ -35,15 +35,15 @@ SETTING_RESULTS = {
 }
 
 
-def _per_quantity(rows, name) -> np.ndarray:
+def _per_quantity(rows, name, quantities) -> np.ndarray:
     """A result of `row_errors` for every row (first axis) and quantity (second)."""
-    return np.array([[row.errors[q][name] for q in QUANTITIES] for row in rows])
+    return np.array([[row.errors[q][name] for q in quantities] for row in rows])
 
 
-def _setting_results(rows) -> dict:
+def _setting_results(rows, quantities) -> dict:
     data = {}
     for name, long_name in SETTING_RESULTS.items():
-        values = _per_quantity(rows, name)
+        values = _per_quantity(rows, name, quantities)
         flag = values.dtype == bool  # netCDF has no booleans: 0/1 flags
         data[name] = _var(
             ("setting", "quantity"),
@@ -62,11 +62,11 @@ def study_dataset(plan: Plan, rows, reference, crn, units) -> xr.Dataset:
     data = {
         "error": _var(
             ("setting", "quantity", "seed"),
-            _per_quantity(rows, "error"),
+            _per_quantity(rows, "error", plan.quantities),
             "1",
             "relative L2 error over time of one run against the reference mean",
         ),
-        **_setting_results(rows),
+        **_setting_results(rows, plan.quantities),
         "wall_time": _var(("setting", "seed"), times, "s", "wall time of each seed's run"),
         "wall_time_min": _var(("setting",), times.min(axis=1), "s", "minimum wall time of a run"),
         "wall_time_median": _var(
@@ -80,19 +80,19 @@ def study_dataset(plan: Plan, rows, reference, crn, units) -> xr.Dataset:
         ),
         "noise_floor": _var(
             ("quantity",),
-            np.array([reference[q]["floor"] for q in QUANTITIES]),
+            np.array([reference[q]["floor"] for q in plan.quantities]),
             "1",
             "relative L2 norm of the standard error of the reference mean",
         ),
-        **_trajectory_vars(rows, reference, units),
+        **_trajectory_vars(rows, reference, units, plan.quantities),
         **_crn_vars(crn),
     }
     return xr.Dataset(data, coords=_coords(plan, rows), attrs=_attrs(plan, rows[-1]))
 
 
-def _trajectory_vars(rows, reference, units) -> dict:
+def _trajectory_vars(rows, reference, units, quantities) -> dict:
     data = {}
-    for q in QUANTITIES:
+    for q in quantities:
         data[f"reference_{q}"] = _var(
             ("time",),
             reference[q]["mean"],
@@ -168,7 +168,16 @@ def _coords(plan: Plan, rows) -> dict:
             for name, value in plan.reference.items()
             if not isinstance(value, str)  # numerics.kernel is held, not studied
         },
-        "quantity": ("quantity", list(QUANTITIES), {"long_name": "trajectory compared"}),
+        **{  # a categorical knob's values as text (its `value` is their place)
+            knob.name: (
+                "setting",
+                [r.numerics[knob.name] for r in rows],
+                {"long_name": f"numerics.{knob.name} of the runs"},
+            )
+            for knob, _ in plan.knobs
+            if knob.categorical
+        },
+        "quantity": ("quantity", list(plan.quantities), {"long_name": "trajectory compared"}),
         "seed": _var(
             ("seed",),
             np.arange(plan.seeds),

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import xarray as xr
 
-from sweep.accuracy.plan import COMBINATION, KNOBS, QUANTITIES, SHORT_NAMES
+from sweep.accuracy.plan import COMBINATION, KNOBS, short_name
 from sweep.accuracy.statistics import knob_rows
 
 
@@ -13,9 +13,10 @@ def figure(ds: xr.Dataset):
     """Work-precision plot: error against minimum wall time, one panel per quantity."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(5.0 * len(QUANTITIES), 4.4), layout="constrained")
-    axes = fig.subplots(1, len(QUANTITIES), squeeze=False).ravel()
-    for j, (ax, q) in enumerate(zip(axes, QUANTITIES, strict=True)):
+    quantities = [str(q) for q in ds["quantity"].values]
+    fig = Figure(figsize=(5.0 * len(quantities), 4.4), layout="constrained")
+    axes = fig.subplots(1, len(quantities), squeeze=False).ravel()
+    for j, (ax, q) in enumerate(zip(axes, quantities, strict=True)):
         for knob in ds.attrs["knobs"].split():
             _knob_curve(ax, ds, knob, j)
         _combination_points(ax, ds, j)
@@ -28,7 +29,7 @@ def figure(ds: xr.Dataset):
         _log_axes(ax)
         ax.set_xlabel("wall time per run, minimum over the seeds (s)")
         ax.set_ylabel(f"relative L2 error of {q}")
-        ax.set_title(SHORT_NAMES[q])
+        ax.set_title(short_name(q))
     handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(
         handles, labels, loc="outside lower center", ncols=min(len(labels), 4), fontsize="small"

@@ -11,6 +11,8 @@ from sweep.store import HEADLINE
 
 QUANTITIES = HEADLINE  # d50, hardness_mean, shape_factor_mean
 SHORT_NAMES = {"d50": "d50", "hardness_mean": "hardness", "shape_factor_mean": "shape factor"}
+#: Each species' d50 (species_d50 of a scene of two or more): the quantity d50_<species>.
+SPECIES_D50 = "d50_"
 TOLERANCE = 0.01  # the "cheapest settings under 1 %" of the recommendation
 RESOLUTION = 2.0  # noise floors an error's confidence interval must clear to be resolvable
 DEFAULT_SEEDS, QUICK_SEEDS = 5, 3
@@ -35,6 +37,30 @@ def _always(scene: Scene) -> bool:
     return True
 
 
+def _mixtures(scene: Scene) -> bool:
+    return len(scene.powder) > 1
+
+
+def scene_quantities(scene: Scene) -> tuple[str, ...]:
+    """The trajectories the study compares: the headline, and each species' d50."""
+    if len(scene.powder) < 2:
+        return QUANTITIES
+    return QUANTITIES + tuple(SPECIES_D50 + name for name in scene.species)
+
+
+def short_name(quantity: str) -> str:
+    if quantity.startswith(SPECIES_D50):
+        return f"d50 {quantity.removeprefix(SPECIES_D50)}"
+    return SHORT_NAMES[quantity]
+
+
+def trajectory(ds, quantity: str):
+    """A quantity of an engine dataset: a variable, or one species' column of species_d50."""
+    if quantity.startswith(SPECIES_D50):
+        return ds["species_d50"].sel(species=quantity.removeprefix(SPECIES_D50))
+    return ds[quantity]
+
+
 @dataclasses.dataclass(frozen=True)
 class Knob:
     name: str  # the numerics field it sets
@@ -43,10 +69,18 @@ class Knob:
     quick_values: tuple
     applies: Callable[[Scene], bool] = _always  # does the knob matter to this scene?
     guide_exponent: float | None = None  # error ~ value^exponent, drawn as a guide
-    bias_order: float = 1.0  # systematic error ~ value^bias_order (for the reference's own)
+    bias_order: float | None = 1.0  # systematic error ~ value^bias_order (None: no such law)
+
+    @property
+    def categorical(self) -> bool:
+        return isinstance(self.values[0], str)
+
+    def number(self, value) -> float:
+        """The value as a number for the dataset: a category's place in `values`."""
+        return float(self.values.index(value)) if self.categorical else float(value)
 
     def label(self, value) -> str:
-        return f"{value:g}"
+        return value if self.categorical else f"{value:g}"
 
 
 KNOBS = (
@@ -67,6 +101,16 @@ KNOBS = (
         (1.0, 0.5, 0.25, 0.125),
         (1.0, 0.5),
         bias_order=1.0,  # a first-order time step
+    ),
+    # How the species share the particles: by number (one common weight) or equally (each
+    # its own weight); the latter is the reference (docs/model.md 3.5).
+    Knob(
+        "species_shares",
+        "simulation particles per species at the start",
+        ("number", "equal"),
+        ("number", "equal"),
+        applies=_mixtures,
+        bias_order=None,
     ),
 )
 
@@ -122,6 +166,7 @@ class Plan:
     seeds: int
     reference_seeds: int
     velocities: tuple[float, ...]
+    quantities: tuple[str, ...] = QUANTITIES
 
     @property
     def reference(self) -> dict:
@@ -164,4 +209,5 @@ def plan_study(
         seeds=seeds,
         reference_seeds=REFERENCE_SEED_FACTOR * seeds,
         velocities=study_velocities(campaign, scene),
+        quantities=scene_quantities(scene),
     )

@@ -6,7 +6,7 @@ import numpy as np
 import xarray as xr
 
 from sweep.accuracy.figure import figure
-from sweep.accuracy.plan import COMBINATION, QUANTITIES, RESOLUTION, SHORT_NAMES, TOLERANCE
+from sweep.accuracy.plan import COMBINATION, RESOLUTION, TOLERANCE, short_name
 from sweep.accuracy.statistics import knob_rows
 from sweep.store import write_netcdf
 
@@ -19,6 +19,11 @@ def _percent(x) -> str:
 
 def _seconds(x) -> str:
     return f"{float(x):.3g}"
+
+
+def _text(value) -> str:
+    """A knob's value: a number in %g, a category as it is."""
+    return value if isinstance(value, str) else f"{float(value):g}"
 
 
 def _error_cell(ds: xr.Dataset, i: int, j: int) -> str:
@@ -34,8 +39,12 @@ def _bias_cell(ds: xr.Dataset, i: int, j: int) -> str:
     return cell if ds["bias_resolvable"][i, j] else cell + " n.r."
 
 
+def _quantities(ds: xr.Dataset) -> list[str]:
+    return [str(q) for q in ds["quantity"].values]
+
+
 def _resolved_cell(ds: xr.Dataset, i: int) -> str:
-    names = [SHORT_NAMES[q] for j, q in enumerate(QUANTITIES) if ds["resolvable"][i, j]]
+    names = [short_name(q) for j, q in enumerate(_quantities(ds)) if ds["resolvable"][i, j]]
     return ", ".join(names) or "none"
 
 
@@ -49,8 +58,8 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
 
 def _error_table(ds: xr.Dataset) -> list[str]:
     header = ["knob", "value", "time min (s)", "time median (s)"]
-    for q in QUANTITIES:
-        header += [f"{SHORT_NAMES[q]} error [95 % CI]", f"{SHORT_NAMES[q]} bias"]
+    for q in _quantities(ds):
+        header += [f"{short_name(q)} error [95 % CI]", f"{short_name(q)} bias"]
     header.append("resolvable")
     rows = []
     for i in range(ds.sizes["setting"]):
@@ -60,7 +69,7 @@ def _error_table(ds: xr.Dataset) -> list[str]:
             _seconds(ds["wall_time_min"][i]),
             _seconds(ds["wall_time_median"][i]),
         ]
-        for j in range(len(QUANTITIES)):
+        for j in range(ds.sizes["quantity"]):
             row += [_error_cell(ds, i, j), _bias_cell(ds, i, j)]
         rows.append([*row, _resolved_cell(ds, i)])
     return _table(header, rows)
@@ -68,9 +77,9 @@ def _error_table(ds: xr.Dataset) -> list[str]:
 
 def _reference_lines(ds: xr.Dataset) -> list[str]:
     knobs = ds.attrs["knobs"].split()
-    settings = ", ".join(f"{k} = {ds.attrs[f'reference_{k}']:g}" for k in knobs)
+    settings = ", ".join(f"{k} = {_text(ds.attrs[f'reference_{k}'])}" for k in knobs)
     floors = ", ".join(
-        f"{SHORT_NAMES[q]} {_percent(ds['noise_floor'][j])}" for j, q in enumerate(QUANTITIES)
+        f"{short_name(q)} {_percent(ds['noise_floor'][j])}" for j, q in enumerate(_quantities(ds))
     )
     first, last = ds.attrs["seeds"], ds.attrs["seeds"] + ds.attrs["reference_seeds"] - 1
     lines = [
@@ -92,11 +101,11 @@ def _floor_check(ds: xr.Dataset) -> str:
     """Does the noise floor lie well below the errors it is used to measure?"""
     knob_settings = ds["knob"] != COMBINATION
     resolved = int(ds["resolvable"].where(knob_settings, 0).sum())
-    total = int(knob_settings.sum()) * len(QUANTITIES)
+    total = int(knob_settings.sum()) * ds.sizes["quantity"]
     largest = ds["error_mean"].where(knob_settings).max("setting")
     ratios = ", ".join(
-        f"{SHORT_NAMES[q]} {float(largest[j] / ds['noise_floor'][j]):.3g}"
-        for j, q in enumerate(QUANTITIES)
+        f"{short_name(q)} {float(largest[j] / ds['noise_floor'][j]):.3g}"
+        for j, q in enumerate(_quantities(ds))
     )
     text = (
         f"Check: the largest error of each quantity is this many noise floors: {ratios}; "
@@ -123,14 +132,14 @@ def _recommendation_lines(ds: xr.Dataset) -> list[str]:
         "",
     ]
     for knob in ds.attrs["knobs"].split():
-        first = float(ds[knob][combinations[0]])
-        row = next(i for i in knob_rows(ds, knob) if float(ds["value"][i]) == first)
+        first = ds[knob].values[combinations[0]]
+        row = next(i for i in knob_rows(ds, knob) if ds[knob].values[i] == first)
         note = (
             ""
             if _under_tolerance(ds, row)
             else f" (none is under {_percent(TOLERANCE)}: the finest)"
         )
-        lines.append(f"- {knob}: {first:g}{note}")
+        lines.append(f"- {knob}: {_text(first)}{note}")
     lines += [
         "",
         "The errors of several knobs add up, so the combination is measured too; while "
@@ -140,7 +149,7 @@ def _recommendation_lines(ds: xr.Dataset) -> list[str]:
     ]
     for i in combinations:
         errors = "; ".join(
-            f"{SHORT_NAMES[q]} {_error_cell(ds, i, j)}" for j, q in enumerate(QUANTITIES)
+            f"{short_name(q)} {_error_cell(ds, i, j)}" for j, q in enumerate(_quantities(ds))
         )
         verdict = "under" if _under_tolerance(ds, i) else "not under"
         lines.append(
@@ -172,9 +181,8 @@ def _reference_bias_lines(ds: xr.Dataset) -> list[str]:
     ]
     for k, knob in enumerate(estimate["swept_knob"].values):
         values = ", ".join(
-            f"{SHORT_NAMES[q]} "
-            + ("n.r." if np.isnan(estimate[k, j]) else _percent(estimate[k, j]))
-            for j, q in enumerate(QUANTITIES)
+            f"{short_name(q)} " + ("n.r." if np.isnan(estimate[k, j]) else _percent(estimate[k, j]))
+            for j, q in enumerate(_quantities(ds))
         )
         lines.append(f"- {knob}: {values}")
     return lines

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import xarray as xr
 
-from sweep.accuracy.plan import QUANTITIES, RESOLUTION, TOLERANCE, Knob
+from sweep.accuracy.plan import RESOLUTION, TOLERANCE, Knob
 
 # Two-sided 95 % quantiles of Student's t for 1..30 degrees of freedom (no scipy here).
 # fmt: off
@@ -44,10 +44,10 @@ class Row:
         return float(np.min(self.measurement.wall_times))
 
     def under_tolerance(self) -> bool:
-        return all(self.errors[q]["error_ci_high"] < TOLERANCE for q in QUANTITIES)
+        return all(error["error_ci_high"] < TOLERANCE for error in self.errors.values())
 
     def worst_error(self) -> float:
-        return max(self.errors[q]["error_ci_high"] for q in QUANTITIES)
+        return max(error["error_ci_high"] for error in self.errors.values())
 
 
 def knob_rows(ds: xr.Dataset, knob: str) -> list[int]:
@@ -108,7 +108,7 @@ def summarise_reference(runs: dict) -> dict:
 def row_errors(measurement: Measurement, reference: dict) -> dict:
     """Per quantity: errors of each seed, their CI, the bias and the spread of a single run."""
     result = {}
-    for q in QUANTITIES:
+    for q in measurement.trajectories:
         runs, ref, floor = measurement.trajectories[q], reference[q]["mean"], reference[q]["floor"]
         error = relative_l2(runs, ref)
         mean, low, high = confidence_interval(error)
@@ -141,8 +141,8 @@ def reference_bias_estimate(ds: xr.Dataset, knobs: list[Knob]) -> xr.DataArray:
     estimates = []
     for knob in knobs:
         rows = knob_rows(ds, knob.name)
-        if len(rows) < 2:
-            estimates.append(np.full(len(QUANTITIES), np.nan))
+        if len(rows) < 2 or knob.bias_order is None:
+            estimates.append(np.full(ds.sizes["quantity"], np.nan))
             continue
         finest, second = rows[-1], rows[-2]
         v1, v2 = float(ds["value"][finest]), float(ds["value"][second])

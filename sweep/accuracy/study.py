@@ -12,7 +12,7 @@ import xarray as xr
 from model.config.scene import Scene
 from model.engine.engine import run_scene
 from sweep.accuracy.dataset import study_dataset
-from sweep.accuracy.plan import COMBINATION, QUANTITIES, Plan
+from sweep.accuracy.plan import COMBINATION, Plan, trajectory
 from sweep.accuracy.statistics import (
     Measurement,
     Row,
@@ -37,8 +37,9 @@ class Observer:
 class Runner:
     """Runs scenes once each (keyed by the scene's id) and reports every run requested."""
 
-    def __init__(self, observer: Observer):
+    def __init__(self, observer: Observer, quantities):
         self.observer = observer
+        self.quantities = quantities
         self.engine_runs = 0
         self.units: dict[str, str] = {}  # quantity -> units, as the engine gives them
         self.done: dict[str, tuple[xr.Dataset, float]] = {}
@@ -52,7 +53,7 @@ class Runner:
         return self.done[key]
 
     def trajectories(self, scenes) -> dict:
-        return _stack([self.run(scene)[0] for scene in scenes])
+        return _stack([self.run(scene)[0] for scene in scenes], self.quantities)
 
     def measure(self, scene: Scene, replicates) -> Measurement:
         """One untimed warm-up, then one timed run per replicate (shared between rows)."""
@@ -64,7 +65,7 @@ class Runner:
         self.observer.advance(1)
         runs = [self.run(scene.with_random(replicate=r)) for r in replicates]
         self.measured[key] = Measurement(
-            trajectories=_stack([ds for ds, _ in runs]),
+            trajectories=_stack([ds for ds, _ in runs], self.quantities),
             wall_times=np.array([seconds for _, seconds in runs]),
             warmup_time=warmup,
         )
@@ -75,13 +76,13 @@ class Runner:
         start = time.perf_counter()
         ds = run_scene(scene)
         seconds = time.perf_counter() - start
-        self.units = {q: ds[q].attrs["units"] for q in QUANTITIES}
+        self.units = {q: trajectory(ds, q).attrs["units"] for q in self.quantities}
         return ds, seconds
 
 
-def _stack(datasets) -> dict:
+def _stack(datasets, quantities) -> dict:
     """quantity -> (run, time) array of the runs' trajectories."""
-    return {q: np.stack([ds[q].values for ds in datasets]) for q in QUANTITIES}
+    return {q: np.stack([trajectory(ds, q).values for ds in datasets]) for q in quantities}
 
 
 def with_velocity(scene: Scene, velocity: float) -> Scene:
@@ -96,7 +97,7 @@ class Study:
 
     def __init__(self, plan: Plan, observer: Observer):
         self.plan = plan
-        self.runner = Runner(observer)
+        self.runner = Runner(observer, plan.quantities)
         self.seeds = tuple(range(plan.seeds))
         reference_scene = plan.scene.with_numerics(**plan.reference)
         self.reference = summarise_reference(
@@ -114,7 +115,7 @@ class Study:
 
     def knob_rows(self) -> list[Row]:
         return [
-            self.row(knob.name, float(value), knob.label(value), numerics)
+            self.row(knob.name, knob.number(value), knob.label(value), numerics)
             for knob, value, numerics in self.plan.settings()
         ]
 

@@ -407,7 +407,12 @@ def test_default_campaign_sweeps_around_table_a1():
     scene = campaign.scenes[0].scene
     assert scene.effects == ("deformation", "hardening", "welding", "fracture")
     # the defaults (the compiled kernel runs them in under a minute)
-    assert dict(scene.numerics) == {"particles": 4096, "catch_probability": 0.25, "kernel": "auto"}
+    assert dict(scene.numerics) == {
+        "particles": 4096,
+        "catch_probability": 0.25,
+        "kernel": "auto",
+        "species_shares": "equal",
+    }
     assert (scene.milling_time, scene.output_interval) == (8 * 3600.0, 300.0)
 
 

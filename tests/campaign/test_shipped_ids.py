@@ -16,39 +16,39 @@ from sweep.campaign import load_campaign
 
 ROOT = Path(__file__).resolve().parents[2]
 
-#: Computed at MODEL_VERSION below (0.4.0: multi-species and every effect on the compiled kernel, issue 15).
-PINNED_VERSION = "0.4.0"
+#: Computed at MODEL_VERSION below (0.5.0: per-species weights and species_d50, issue 15).
+PINNED_VERSION = "0.5.0"
 #: In the order `masweep expand` lists the scenes; whitespace-separated.
 IDS = {
     "campaigns/cu-nb-attritor.toml": """
-        daadf4016db0b5ed 1fe22f593ec7037f f37b487da2ae7bba
+        5bed199bee4f25de 89d0b33fc358cb7a d4c09317af21331b
     """.split(),
     "campaigns/cu-spex.toml": """
-        5764a6d9590f1f14 0864eac69c646b6c 2fd419614557dabe 4b140dd0df9c4200 0d808e9c91b6946b
-        3b67c1fa74d9c25f 276823b210d1b998 8f7ba0e92b198310 cdfe171b570ebb78 33038214c4ac77d1
-        ca00c965a71d916f 7894668eff0f862b 1a21d81bebc9d097 4027489396af0410 e631ff0664e42b97
-        79b3fd1ae7c36eeb 1b5676045cc5c00e c07bc64ecba1a4d3 4e6974bba71dc4cd 76e2328fe7cef26c
-        a2e32fa260f88c25 7b991f3c3f7a3f8b 963d0700e9b424b3 1f3c4cc2df4a6268 b03e3e82ff24c042
-        e0c4eff1c61dd01d 73a2e583ee220ccb 129161e3052a0551 843f68873d9d3b0f e07316f80f706f11
-        d62cc7a446fe1af6 b0c886016c29ab9b 2f9366b2442664f2 2248296991984f19 fcda217ae90ab4f9
-        d32167d55c5baaec 35623b1d240fdbb6 d4120bdbc65ac09f 4c9ca18b11cbe441 4e13571ec4710f1a
-        47a7625f3f6392ba b2517afc3c913452 b366f07abf5fcfb3 3192f9ddef1ba76f 9fd46861fd56d8e3
-        db6a43edcadc5006 586abebb73f38864 569c87a6b8e1f919
+        d7ab45b1bfa79d9a 8462ee27bb17c852 3c88aa14970a29c9 941581bdd44d913a 2f81342d3b34e21a
+        6b776b764d31c8cd e67a3f8e975a1016 381bc036adefc73e e50425f696641bcc 42d842b5653599e7
+        b855565bf484adfc 61ec8783e2663f9e 6b3d2928fa50f194 096541a101b73928 b8f220ff5f2a167c
+        74507493eda8561b 47f932a316e65979 3f0c8b0154de2f29 e34cae5e50365ff8 de15687da43cf99c
+        ef9280543c7cc565 f534ad3402c9c552 1f9f4544de638b82 c33ee0392d030b9a 60d5f1ec07b0ad09
+        0e950c4971cbc0e3 f0d4d9892266f022 78a160ae82778872 8057a7bbeacc0723 627930afbc5fe3b0
+        32869d6ec5dd7f9f d2712d3690707c8a 0297d42adf8dfc5f 0df559bcb6a13f14 17b9a8bcd24d9d8b
+        3d98461d99a10614 33b97cc950e8f59b d607a96d4181b082 e2076761b69ccd96 c6f2575549ccda5a
+        d0ab0d6007903462 0f3f904e5dacf927 91f05d71cbcf88b6 567e8263c0b4a714 2989cbb3a2ba8902
+        12372d39e1e6cd15 355b2b4269481cfd 99dbe0ad423e4ddb
     """.split(),
     "campaigns/hardening-only.toml": """
-        cd39b507ab2ac87a f3cfde8d494c94f9 41ee6dd0635ee2b8 29c8415bd9196dd9 a82eb8e2a3687ebf
-        1f0852a43de229af 604b6ce357fc6396 74197cce3bcfda15 268e4917a9a25b0e
+        f71e01e9f2d57cc0 6afee89caefcd6a9 8a7679350fd327e4 d7441241e9513f7e 1475b49675843b83
+        6fe225032a40ae45 ebd73bd073f762fd 401648d61023a9c3 702e31845304f272
     """.split(),
     "campaigns/ni-y2o3-ods.toml": """
-        69e41651c39a8815 8247ecee8e5601b6 d9e9f3783b2b7c16 9ad599ed11d984e1 df21192bcbb8ae5b
-        66639607c526b4cb
+        699dfde487831c61 21b68c26d32d9362 d732b74adcd3ac8e f75b23c1e2ba1996 7e7209266942b213
+        9dd36bf3a026c0e6
     """.split(),
     "campaigns/planetary-balls.toml": """
-        f5efdbf1677c043e 1b31ca47f2701f37 f2be664ff87e6f8e 95d3470721d3c70d b6bfebf375730f1a
-        ec9a32cb9271f669 ed7fb96da08a9149 450a44c5df2ffda7 6565998f7951c779
+        40febfa0a3c73406 3cc17f1bcc06d858 1285ad0f2f69e0f7 15e7c9f47b957c0e aefc1a104caa1a01
+        dc05690690665d49 a97c1d7a52001ba6 23ab1543c2bc6fae 8db81801165436cb
     """.split(),
     "campaigns/smoke.toml": """
-        f2a44d6e0e6a6bf8 b2273f0f264328b6 4045b90fb0b73a78 cf5fb0bcdee1ab3d
+        4673bbf6bc5ffd39 67d6ca42dd94a0a0 257a438d18e78a74 f00c8c6a3ff32664
     """.split(),
 }
 

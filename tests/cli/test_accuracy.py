@@ -200,8 +200,60 @@ def test_only_knobs_that_apply_are_swept(tmp_path):
 def test_reference_is_the_finest_value_of_every_knob(tmp_path):
     campaign = load_campaign(write_campaign(tmp_path))
     plan = study_plan.plan_study(campaign, study_plan.base_scene(campaign))
-    assert plan.reference == {"particles": 16384, "catch_probability": 0.125, "kernel": "auto"}
+    assert plan.reference == {
+        "particles": 16384,
+        "catch_probability": 0.125,
+        "kernel": "auto",
+        "species_shares": "equal",  # the scene's own: one species has nothing to share
+    }
     assert plan.seeds == study_plan.DEFAULT_SEEDS and plan.reference_seeds == 2 * plan.seeds
+    assert plan.quantities == ("d50", "hardness_mean", "shape_factor_mean")
+
+
+MIXTURE = TINY.replace(
+    """[[scene.powder]]
+material = "Cu"
+particle_radius = "25 um"
+""",
+    """effects = ["deformation", "hardening", "encapsulation", "fracture"]
+
+[[scene.powder]]
+material = "Ni"
+particle_radius = "25 um"
+volume_fraction = 0.99
+
+[[scene.powder]]
+material = "Y2O3"
+particle_radius = "2 um"
+volume_fraction = 0.01
+""",
+)
+
+
+def test_a_mixture_is_studied_for_each_species_d50_and_the_shares(tmp_path):
+    """Each species' d50 is a quantity of its own, and how the species share the particles
+    a knob: by number (one weight) against equal shares (each its own), the reference."""
+    path = tmp_path / "mixture.toml"
+    path.write_text(MIXTURE.format(sweep=""), encoding="utf-8")
+    result = invoke(path, "--quick", "--out", tmp_path / "out")
+    assert result.exit_code == 0, result.output
+    ds = xr.open_dataset(tmp_path / "out" / "accuracy.nc")
+    assert list(ds["quantity"].values) == [
+        "d50",
+        "hardness_mean",
+        "shape_factor_mean",
+        "d50_Ni",
+        "d50_Y2O3",
+    ]
+    rows = statistics.knob_rows(ds, "species_shares")
+    assert [ds["value_label"].values[i] for i in rows] == ["number", "equal"]
+    assert ds.attrs["reference_species_shares"] == "equal"
+    # the oxide's d50 by number is an error of its own, against the equal-share reference
+    assert float(ds["error_mean"][rows[0], 4]) > 0.0
+    # 2 um radius; the volumes are adjusted by up to 1/n_s so that the masses are exact
+    assert float(ds["reference_d50_Y2O3"][0]) == pytest.approx(4e-6, rel=1e-2)
+    report = (tmp_path / "out" / "accuracy.md").read_text()
+    assert "d50 Y2O3 error" in report and "species_shares: " in report
 
 
 # --- the statistics -------------------------------------------------------------------------

@@ -102,6 +102,9 @@ ANGLES = (
     {"impact_angle_distribution": "isotropic"},
     {"impact_angle_distribution": "fixed", "impact_angle": "0.02 deg"},
 )
+#: How species share the particles: their own weights (multiplicities: pieces of heavier
+#: particles meet lighter ones) or one common weight.
+SHARES = ("equal", "number")
 #: The choices of [scene.physics] the kernel implements.
 READINGS = {
     option: [v for v, on in values.items() if on] for option, values in gate.READINGS.items()
@@ -128,6 +131,8 @@ def mirror_scene(index: int, effects, count: int, particles: int = 64, impacts: 
     if "impact_angle" in effects:
         mill = {**mill, **ANGLES[(turn // len(MILLS)) % len(ANGLES)]}
 
+    shares = SHARES[(turn // 2) % len(SHARES)]
+
     def milled(seconds: float):
         return scenes.scene(
             *powder,
@@ -140,6 +145,7 @@ def mirror_scene(index: int, effects, count: int, particles: int = 64, impacts: 
             mill=mill,
             base_mill=base_mill,
             physics=physics,
+            numerics={"species_shares": shares},
         )
 
     engine = Engine(milled(1.0))
@@ -187,6 +193,7 @@ def test_the_cases_take_every_law_reading_mill_and_angle():
         seen |= {("law", count, p.hardness_law) for p in s.powder}
         seen |= {("reading", count, option, s.physics[option]) for option in READINGS}
         seen.add(("speeds", count, s.mill.impact_velocity_distribution))
+        seen.add(("weights", count, "multiplicity" in Engine(s).pop))
         if s.has("impact_angle"):
             seen.add(("angles", count, s.mill.impact_angle_distribution))
     for count in POWDERS:
@@ -195,6 +202,7 @@ def test_the_cases_take_every_law_reading_mill_and_angle():
             assert {("reading", count, option, v) for v in values} <= seen
         assert {("speeds", count, v) for v in ("fixed", "shaker", "granular")} <= seen
         assert {("angles", count, v) for v in ("isotropic", "fixed")} <= seen
+        assert ("weights", count, count > 1) in seen and ("weights", count, False) in seen
 
 
 # --- the events, and the populations they change ----------------------------------------------

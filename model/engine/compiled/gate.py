@@ -124,6 +124,7 @@ SETTINGS = {
     "numerics.particles": True,
     "numerics.catch_probability": True,
     "numerics.kernel": True,
+    "numerics.species_shares": True,
 }
 
 #: The validity counters kernel.c raises, in the order of its Tally.counters, with the

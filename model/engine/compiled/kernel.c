@@ -169,6 +169,7 @@ typedef struct {
 typedef struct {
     double *volume, *shape, *hardness, *composition, *species_strain;
     double *surface_area, *exposed, *last_impact, *formation_strain, *layers;
+    double *multiplicity; /* powers of two, the lightest 1; NULL: one common weight */
     int64_t n, capacity;
     double weight, merged_away;
 } Pop;
@@ -184,7 +185,7 @@ typedef struct {
     bitgen_t *impacts, *pairing, *angles, *speeds;
 } Streams;
 
-enum { OK = 0, ERR_MEMORY = -1, ERR_CAPACITY = -2, ERR_EMPTY = -3 };
+enum { OK = 0, ERR_MEMORY = -1, ERR_CAPACITY = -2, ERR_EMPTY = -3, NOTHING_TO_MERGE = 1 };
 
 /* Sizes of the structs stepper.py mirrors with ctypes, checked when it loads the library. */
 void masweep_struct_sizes(int64_t *sizes)
@@ -193,7 +194,7 @@ void masweep_struct_sizes(int64_t *sizes)
     sizes[3] = sizeof(Species), sizes[4] = sizeof(Streams);
 }
 
-#define N_ARRAYS 10
+#define N_ARRAYS 11
 
 /* The population's arrays that are in use, volume first (the one extensive array), each
  * with its values per particle. */
@@ -222,7 +223,15 @@ typedef struct {
     double *comp, *ss, *comp_b, *ss_b;
     Mixed mixed;
     int64_t *slots, *index, *removed, *into, *gone, *member_a, *member_b;
+    int64_t *key; /* each caught particle's pair's draws: its first member's (a group's leader) */
     unsigned char *fractured, *dead, *decision, *encapsulated;
+    /* Weighted pairing (multiplicities): the layout, the leaders' pieces this step (families
+     * of slots, `family_start` into `family`), their fragments (slot + 1, 0: none) and the
+     * slots that welded. */
+    int64_t *layout, *offset, *family, *family_start, *fragment_of;
+    double *leftover;
+    unsigned char *welded, *lone;
+    int64_t families;
     Arrays arrays;
 } Work;
 
@@ -287,8 +296,8 @@ static Arrays arrays_of(const Params *P, const Pop *pop)
     double *all[N_ARRAYS] = {pop->volume,         pop->shape,          pop->hardness,
                              pop->composition,    pop->species_strain, pop->surface_area,
                              pop->exposed,        pop->last_impact,    pop->formation_strain,
-                             pop->layers};
-    int64_t widths[N_ARRAYS] = {1, 1, 1, P->species, P->species, 1, 1, 1, 1, 1};
+                             pop->layers,         pop->multiplicity};
+    int64_t widths[N_ARRAYS] = {1, 1, 1, P->species, P->species, 1, 1, 1, 1, 1, 1};
     Arrays arrays = {{0}, {0}, 0};
     for (int i = 0; i < N_ARRAYS; i++)
         if (all[i]) {
@@ -304,6 +313,16 @@ static inline void copy_particle(const Arrays *arrays, int64_t to, int64_t from)
         const int64_t w = arrays->width[i];
         for (int64_t s = 0; s < w; s++) arrays->of[i][to * w + s] = arrays->of[i][from * w + s];
     }
+}
+
+/* Population.real_total: the common weight times the sum of the multiplicities (or the
+ * count) of the listed particles: exact, as the multiplicities are whole numbers. */
+static double real_total(const Pop *pop, const int64_t *list, int64_t count)
+{
+    if (!pop->multiplicity) return pop->weight * (double)count;
+    double units = 0.0;
+    for (int64_t k = 0; k < count; k++) units += pop->multiplicity[list[k]];
+    return pop->weight * units;
 }
 
 /* Population.remove: drop the `gone` distinct particles listed in ascending order in
@@ -410,6 +429,15 @@ static int size_order(const Params *P, const Pop *pop, int64_t *order)
         memcpy(order, spare, (size_t)n * sizeof(int64_t));
         free(count);
     }
+    if (pop->multiplicity) { /* stable, by class (log2 of the multiplicity), ascending */
+        int64_t count[65] = {0};
+        for (int64_t i = 0; i < n; i++)
+            count[__builtin_ctzll((uint64_t)pop->multiplicity[i]) + 1]++;
+        for (int c = 1; c <= 64; c++) count[c] += count[c - 1];
+        for (int64_t j = 0; j < n; j++)
+            spare[count[__builtin_ctzll((uint64_t)pop->multiplicity[order[j]])]++] = order[j];
+        memcpy(order, spare, (size_t)n * sizeof(int64_t));
+    }
     free(key), free(spare_key), free(spare), free(main);
     return OK;
 }
@@ -435,6 +463,47 @@ static int merge_neighbours(const Params *P, Pop *pop, Work *w)
     return OK;
 }
 
+/* Population.normalise: the lightest multiplicity 1, the weight rescaled to match. */
+static void normalise(Pop *pop)
+{
+    double lightest = pop->multiplicity[0];
+    for (int64_t i = 1; i < pop->n; i++) lightest = fmin(lightest, pop->multiplicity[i]);
+    if (lightest == 1.0) return;
+    for (int64_t i = 0; i < pop->n; i++) pop->multiplicity[i] /= lightest;
+    pop->weight *= lightest;
+}
+
+/* Population._merge_classes with Engine._size_order: neighbours merged pairwise within
+ * each multiplicity, taking twice the multiplicity; the last three of an odd class into one. */
+static int merge_classes(const Params *P, Pop *pop, Work *w)
+{
+    int64_t n = pop->n, *order = w->index, *list = w->slots;
+    double *M = pop->multiplicity;
+    if (size_order(P, pop, order) != OK) return ERR_MEMORY;
+    int64_t *first = w->into, *second = w->gone, pairs = 0;
+    for (int64_t start = 0, end; start < n; start = end) {
+        for (end = start + 1; end < n && M[order[end]] == M[order[start]]; end++) continue;
+        int64_t stop = end;
+        if (end - start < 2) continue;
+        if ((end - start) % 2) {
+            stop = end - 1;
+            absorb(&w->arrays, order[stop - 1], order[stop], 0);
+            pop->merged_away += pop->weight * M[order[stop]];
+            w->dead[order[stop]] = 1;
+        }
+        for (int64_t i = start; i < stop; i += 2) {
+            first[pairs] = order[i], second[pairs++] = order[i + 1];
+            w->dead[order[i + 1]] = 1;
+        }
+    }
+    if (pairs == 0) return NOTHING_TO_MERGE; /* every class holds one particle */
+    for (int64_t q = 0; q < pairs; q++) absorb(&w->arrays, first[q], second[q], 1);
+    for (int64_t q = 0; q < pairs; q++) M[first[q]] *= 2.0;
+    remove_dead(pop, &w->arrays, w->dead, list, dead_list(w->dead, n, list));
+    normalise(pop);
+    return OK;
+}
+
 /* Population.rescale */
 static int rescale(const Params *P, Pop *pop, Work *w)
 {
@@ -444,8 +513,11 @@ static int rescale(const Params *P, Pop *pop, Work *w)
         pop->n *= 2;
         pop->weight *= 0.5;
     }
-    while (pop->n > 2 * P->target)
-        if (merge_neighbours(P, pop, w) != OK) return ERR_MEMORY;
+    while (pop->n > 2 * P->target) {
+        int status = pop->multiplicity ? merge_classes(P, pop, w) : merge_neighbours(P, pop, w);
+        if (status == NOTHING_TO_MERGE) return OK;
+        if (status != OK) return status;
+    }
     return OK;
 }
 
@@ -898,21 +970,167 @@ static int64_t catch_particles(const Params *P, const Pop *pop, Work *w, Streams
             caught += draw[i] < p;
         }
     }
+    for (int64_t k = 0; k < caught; k++) /* pair members share their first member's draws */
+        w->key[k] = (k >= pairs && k < 2 * pairs) ? slots[k - pairs] : slots[k];
     *pairs_out = pairs, *wrapped_out = wrapped;
+    return caught;
+}
+
+/* The layout position of the last block starting at or before unit `u` (offsets ascending). */
+static int64_t block_at(const int64_t *offset, int64_t n, int64_t u)
+{
+    int64_t low = 0, high = n; /* offset[low] <= u < offset[high] */
+    while (high - low > 1) {
+        int64_t mid = (low + high) / 2;
+        if (offset[mid] <= u) low = mid;
+        else high = mid;
+    }
+    return low;
+}
+
+/* The first layout position whose block starts at or after unit `u`. */
+static int64_t block_from(const int64_t *offset, int64_t n, int64_t u)
+{
+    int64_t low = 0, high = n;
+    while (low < high) {
+        int64_t mid = (low + high) / 2;
+        if (offset[mid] < u) low = mid + 1;
+        else high = mid;
+    }
+    return low;
+}
+
+/* Engine._step's pairing and catch where the particles have multiplicities:
+ * pairing.draw_m and weighted_pairs, then Engine._split_leaders (a leader's pieces for its
+ * lighter members, and one for the units none meets).  Fills slots, key and position as
+ * catch_particles does, [pair firsts, seconds, singles, partnerless pieces], and the
+ * families of pieces; returns the number caught, or a negative error. */
+static int64_t catch_weighted(const Params *P, Pop *pop, Work *w, Streams *rng, double p,
+                              int64_t *pairs_out)
+{
+    const int64_t n = pop->n;
+    double *M = pop->multiplicity, *draw = w->draw;
+    int64_t *layout = w->layout, *offset = w->offset;
+    int64_t largest = 0, units = 0;
+    for (int64_t i = 0; i < n; i++) {
+        int64_t b = (int64_t)M[i];
+        largest = b > largest ? b : largest;
+        units += b;
+    }
+    const int64_t blocks = (units + largest - 1) / largest, padded = blocks * largest;
+    const int64_t m = largest * (int64_t)integers(rng->pairing, (uint64_t)blocks) + largest - 1;
+    uniform_fill(rng->impacts, P->pcg64, n, draw);
+    /* the layout: heaviest first, then by index (a stable counting sort by class) */
+    int64_t start[65] = {0};
+    for (int64_t i = 0; i < n; i++) start[63 - __builtin_ctzll((uint64_t)M[i]) + 1]++;
+    for (int c = 1; c <= 64; c++) start[c] += start[c - 1];
+    for (int64_t i = 0; i < n; i++) layout[start[63 - __builtin_ctzll((uint64_t)M[i])]++] = i;
+    offset[0] = 0;
+    for (int64_t l = 0; l < n; l++) offset[l + 1] = offset[l] + (int64_t)M[layout[l]];
+    /* the pairs, in layout order of their leaders; the singles flagged by particle */
+    int64_t *first = w->into, *second = w->gone, pairs = 0;
+    for (int64_t l = 0; l < n; l++) {
+        const int64_t block = (int64_t)M[layout[l]];
+        int64_t image = ((m + 1 - offset[l] - block) % padded + padded) % padded;
+        w->leftover[layout[l]] = 0.0;
+        w->lone[layout[l]] = image >= units;
+        if (image >= units) continue;
+        int64_t a = block_at(offset, n, image), size = (int64_t)M[layout[a]];
+        if (size == block && offset[a] == image) {
+            w->lone[layout[l]] = a == l;
+            if (l < a) first[pairs] = layout[l], second[pairs++] = layout[a];
+        } else if (size < block) {
+            int64_t end = block_from(offset, n, image + block < units ? image + block : units);
+            int64_t covered = 0;
+            for (int64_t b = a; b < end; b++) {
+                first[pairs] = layout[l], second[pairs++] = layout[b];
+                covered += (int64_t)M[layout[b]];
+            }
+            w->leftover[layout[l]] = (double)(block - covered);
+        }
+    }
+    /* the catch: a pair by its leader's draw, a single by its own */
+    int64_t caught_pairs = 0, *slots = w->slots;
+    for (int64_t q = 0; q < pairs; q++) {
+        first[caught_pairs] = first[q], second[caught_pairs] = second[q];
+        caught_pairs += draw[first[q]] < p;
+    }
+    int64_t singles = 0, *single = w->removed;
+    for (int64_t i = 0; i < n; i++) {
+        single[singles] = i;
+        singles += w->lone[i] && draw[i] < p;
+    }
+    /* Engine._split_leaders: repeated leaders get copies (in pair order), then the heads
+     * with units left over a partnerless piece each (in head order) */
+    int64_t extra = 0, heads_with_leftover = 0;
+    for (int64_t q = 0; q < caught_pairs; q++) {
+        int repeated = q > 0 && first[q] == first[q - 1];
+        extra += repeated;
+        heads_with_leftover += !repeated && w->leftover[first[q]] > 0.0;
+    }
+    if (pop->n + extra + heads_with_leftover > pop->capacity) return ERR_CAPACITY;
+    int64_t *leader = w->index;
+    for (int64_t q = 0; q < caught_pairs; q++) {
+        leader[q] = first[q];
+        slots[q] = first[q];
+        if (q > 0 && first[q] == first[q - 1]) {
+            copy_particle(&w->arrays, pop->n, first[q]);
+            slots[q] = pop->n++;
+        }
+    }
+    int64_t *piece_key = w->member_b, pieces = 0, *piece = w->member_a;
+    for (int64_t q = 0; q < caught_pairs; q++)
+        if ((q == 0 || leader[q] != leader[q - 1]) && w->leftover[leader[q]] > 0.0) {
+            copy_particle(&w->arrays, pop->n, leader[q]);
+            piece_key[pieces] = leader[q];
+            piece[pieces++] = pop->n++;
+        }
+    for (int64_t q = 0; q < caught_pairs; q++) M[slots[q]] = M[second[q]];
+    for (int64_t t = 0; t < pieces; t++) M[piece[t]] = w->leftover[piece_key[t]];
+    /* the families: a head's pair slots and its partnerless piece, where more than one */
+    int64_t f = 0, members = 0, t = 0, q = 0;
+    w->family_start[0] = 0;
+    while (q < caught_pairs) {
+        int64_t end = q + 1;
+        while (end < caught_pairs && leader[end] == leader[q]) end++;
+        int64_t size = end - q;
+        for (int64_t r = q; r < end; r++) w->family[members + r - q] = slots[r];
+        if (t < pieces && piece_key[t] == leader[q]) w->family[members + size++] = piece[t++];
+        if (size > 1) {
+            members += size;
+            w->family_start[++f] = members;
+        }
+        q = end;
+    }
+    w->families = f;
+    /* slots: [firsts, seconds, singles, pieces]; keys: [leaders, leaders, singles, heads] */
+    int64_t caught = 0;
+    for (int64_t q = 0; q < caught_pairs; q++) w->key[caught++] = leader[q];
+    for (int64_t q = 0; q < caught_pairs; q++) {
+        slots[caught] = second[q];
+        w->key[caught++] = leader[q];
+    }
+    for (int64_t q = 0; q < singles; q++) {
+        slots[caught] = single[q];
+        w->key[caught++] = single[q];
+    }
+    for (int64_t q = 0; q < pieces; q++) {
+        slots[caught] = piece[q];
+        w->key[caught++] = piece_key[q];
+    }
+    for (int64_t k = 0; k < caught; k++) w->position[k] = draw[w->key[k]] / p;
+    *pairs_out = caught_pairs;
     return caught;
 }
 
 /* n draws of `stream` a step, one per particle (numpy's random(n)), read at each caught
  * particle's key: a pair shares its first member's (the partners follow their first
  * members in `slots`). */
-static void caught_draws(const Params *P, bitgen_t *stream, int64_t n, const int64_t *slots,
-                         int64_t pairs, int64_t caught, double *all, double *out)
+static void caught_draws(const Params *P, bitgen_t *stream, int64_t n, const int64_t *key,
+                         int64_t caught, double *all, double *out)
 {
     uniform_fill(stream, P->pcg64, n, all);
-    for (int64_t k = 0; k < caught; k++) {
-        int64_t key = (k >= pairs && k < 2 * pairs) ? slots[k - pairs] : slots[k];
-        out[k] = all[key];
-    }
+    for (int64_t k = 0; k < caught; k++) out[k] = all[key[k]];
 }
 
 /* ForgingFracture.impact's decisions, then Engine.fracture with the split hooks of each
@@ -950,9 +1168,11 @@ static int fracture_step(const Params *P, Pop *pop, Work *w, int64_t caught, Tal
         }
         pop->formation_strain[s] = 0.0; /* ForgingFracture.split */
         w->fractured[which[q]] = 1;
+        if (w->families) w->fragment_of[s] = pop->n + 1;
         copy_particle(&w->arrays, pop->n++, s); /* Population.duplicate */
     }
-    T->fractures += pop->weight * (double)fractures;
+    for (int64_t q = 0; q < fractures; q++) which[q] = slots[which[q]];
+    T->fractures += real_total(pop, which, fractures);
     return OK;
 }
 
@@ -1029,19 +1249,67 @@ static int64_t weld_step(const Params *P, Pop *pop, Work *w, int64_t pairs, doub
                     : (1 - share) * pop->formation_strain[a] + share * pop->formation_strain[b];
         if (P->lamellae) pop->layers[a] += pop->layers[b]; /* LayerCounting.merge */
         w->dead[b] = 1;
+        if (w->families) w->welded[a] = w->welded[b] = 1;
     }
-    T->welds += pop->weight * (double)(welds - encapsulations);
-    T->encapsulations += pop->weight * (double)encapsulations;
+    int64_t *aa = w->member_a, *aba = w->member_b, n_aa = 0, n_aba = 0; /* free by now */
+    for (int64_t q = 0; q < welds; q++) {
+        aa[n_aa] = aba[n_aba] = w->into[q];
+        n_aa += !enc[q], n_aba += enc[q];
+    }
+    T->welds += real_total(pop, aa, n_aa);
+    T->encapsulations += real_total(pop, aba, n_aba);
+    (void)encapsulations;
     return welds;
+}
+
+/* Engine._join_pieces: a family's pieces that did not weld (and their fragments, if they
+ * fractured) are one particle again, their multiplicities summed and written as powers of
+ * two, the highest in the first piece's slot and the rest in copies; the others are freed
+ * (flagged in `dead`).  Clears the step's bookkeeping. */
+static int join_pieces(Pop *pop, Work *w)
+{
+    double *M = pop->multiplicity;
+    for (int64_t f = 0; f < w->families; f++) {
+        int64_t *unwelded = w->removed, count = 0;
+        for (int64_t j = w->family_start[f]; j < w->family_start[f + 1]; j++) {
+            unwelded[count] = w->family[j];
+            count += !w->welded[w->family[j]];
+        }
+        for (int round = 0; round < 2 && count > 0; round++) {
+            if (round == 1) { /* their fragments, if they fractured */
+                if (!w->fragment_of[unwelded[0]]) break;
+                for (int64_t j = 0; j < count; j++) unwelded[j] = w->fragment_of[unwelded[j]] - 1;
+            }
+            double total = 0.0;
+            for (int64_t j = 0; j < count; j++) total += M[unwelded[j]];
+            for (int64_t j = 1; j < count; j++) w->dead[unwelded[j]] = 1;
+            uint64_t bits = (uint64_t)total;
+            int top = 63 - __builtin_clzll(bits);
+            M[unwelded[0]] = (double)(1ULL << top);
+            if (pop->n + __builtin_popcountll(bits) - 1 > pop->capacity) return ERR_CAPACITY;
+            for (int bit = top - 1; bit >= 0; bit--)
+                if (bits >> bit & 1) {
+                    copy_particle(&w->arrays, pop->n, unwelded[0]);
+                    M[pop->n++] = (double)(1ULL << bit);
+                }
+        }
+    }
+    w->families = 0;
+    return OK;
 }
 
 static int step(const Params *P, Pop *pop, Work *w, Streams *rng, double t, double p,
                 double coating, Tally *T)
 {
-    const int64_t n = pop->n, S = P->species;
-    int64_t pairs, wrapped, *slots = w->slots;
-    int64_t caught = catch_particles(P, pop, w, rng, p, &pairs, &wrapped);
-    T->impacts += pop->weight * (double)caught;
+    const int64_t S = P->species;
+    int64_t pairs = 0, wrapped = 0, *slots = w->slots, caught;
+    if (P->pairing && pop->multiplicity)
+        caught = catch_weighted(P, pop, w, rng, p, &pairs);
+    else
+        caught = catch_particles(P, pop, w, rng, p, &pairs, &wrapped);
+    if (caught < 0) return (int)caught;
+    T->impacts += real_total(pop, slots, caught);
+    const int64_t n = pop->n; /* the draws of the step's processes: after any pieces */
     T->particle_impacts += caught;
 
     for (int64_t k = 0; k < caught; k++) {
@@ -1056,13 +1324,13 @@ static int step(const Params *P, Pop *pop, Work *w, Streams *rng, double t, doub
 
     /* ImpactAngles.impact, then Deformation.impact's speeds: the approach factor of both. */
     if (P->impact_angle) {
-        if (P->isotropic) caught_draws(P, rng->angles, n, slots, pairs, caught, w->tmp, w->S);
+        if (P->isotropic) caught_draws(P, rng->angles, n, w->key, caught, w->tmp, w->S);
         impact_angles(P, caught, w->S, w->tan, w->factor);
     } else {
         for (int64_t k = 0; k < caught; k++) w->tan[k] = 0.0, w->factor[k] = 1.0;
     }
     if (P->speed_atom_count) {
-        caught_draws(P, rng->speeds, n, slots, pairs, caught, w->tmp, w->speed);
+        caught_draws(P, rng->speeds, n, w->key, caught, w->tmp, w->speed);
         for (int64_t k = 0; k < caught; k++) {
             w->speed[k] = P->speed_atoms[(int64_t)(w->speed[k] * (double)P->speed_atom_count)];
             w->factor[k] *= w->speed[k];
@@ -1109,8 +1377,14 @@ static int step(const Params *P, Pop *pop, Work *w, Streams *rng, double t, doub
     }
 
     int64_t welds = P->exposure_on && pairs > 0 ? weld_step(P, pop, w, pairs, coating, t, T) : 0;
-    if (welds) remove_dead(pop, &w->arrays, w->dead, w->removed,
-                           dead_list(w->dead, pop->n, w->removed));
+    int64_t families = w->families;
+    if (families) {
+        int status = join_pieces(pop, w);
+        if (status != OK) return status;
+        for (int64_t k = 0; k < pop->n; k++) w->welded[k] = 0, w->fragment_of[k] = 0;
+    }
+    if (welds || families)
+        remove_dead(pop, &w->arrays, w->dead, w->removed, dead_list(w->dead, pop->n, w->removed));
     (void)wrapped;
     return P->pairing ? rescale(P, pop, w) : OK;
 }
@@ -1129,9 +1403,9 @@ static double catch_rate(const Params *P, double coating) /* engine.catch_rate *
  * SCRATCH_WIDE of `capacity * species` doubles, 64-byte aligned.  The caller allocates it
  * once, zeroed (the `dead` flags must start clear; every step leaves them clear), and
  * passes it to every call: fresh memory each call would be paid for in page faults. */
-#define SCRATCH_DOUBLES 40
-#define SCRATCH_INTEGERS 7
-#define SCRATCH_BYTES 4
+#define SCRATCH_DOUBLES 41
+#define SCRATCH_INTEGERS 13
+#define SCRATCH_BYTES 6
 #define SCRATCH_WIDE 4
 /* Each array's share, rounded to 64 bytes plus 64 x 5 more, so that arrays read at the
  * same index do not fall on the same cache sets (4 KiB aliasing). */
@@ -1154,11 +1428,12 @@ static void carve(Work *w, unsigned char *memory, int64_t capacity, int64_t spec
         &w->third,     &w->share,     &w->ra,     &w->rb,       &w->ta,        &w->tb,
         &w->Va,        &w->Vb,        &w->fa,     &w->Ha,       &w->Hb,        &w->xa,
         &w->xb,        &w->Sa,        &w->Sb,     &m->ductile,  &m->tensile,   &m->delta,
-        &m->critical,  &m->prefactor, &m->power,  &m->dispersoid};
-    int64_t **integers[SCRATCH_INTEGERS] = {&w->slots, &w->index,    &w->removed, &w->into,
-                                            &w->gone,  &w->member_a, &w->member_b};
-    unsigned char **bytes[SCRATCH_BYTES] = {&w->fractured, &w->dead, &w->decision,
-                                            &w->encapsulated};
+        &m->critical,  &m->prefactor, &m->power,  &m->dispersoid, &w->leftover};
+    int64_t **integers[SCRATCH_INTEGERS] = {
+        &w->slots,  &w->index,  &w->removed, &w->into,   &w->gone,         &w->member_a, &w->member_b,
+        &w->key,    &w->layout, &w->offset,  &w->family, &w->family_start, &w->fragment_of};
+    unsigned char **bytes[SCRATCH_BYTES] = {&w->fractured,    &w->dead,    &w->decision,
+                                            &w->encapsulated, &w->welded, &w->lone};
     double **wide[SCRATCH_WIDE] = {&w->comp, &w->ss, &w->comp_b, &w->ss_b};
     for (int i = 0; i < SCRATCH_DOUBLES; i++, at += stride(capacity)) *doubles[i] = (double *)at;
     for (int i = 0; i < SCRATCH_INTEGERS; i++, at += stride(capacity))
@@ -1177,16 +1452,24 @@ int masweep_advance(const Params *P, Pop *pop, Streams *rng, double *t, double t
     int status = OK;
     carve(&w, memory, pop->capacity, P->species);
     w.arrays = arrays_of(P, pop);
+    w.families = 0;
     while (status == OK) {
         if (pop->n < 1) {
             status = ERR_EMPTY;
             break;
         }
         double held = 0.0, hard = 0.0; /* Engine.coating_hardness */
-        for (int64_t i = 0; i < pop->n; i++) {
-            held += pop->volume[i];
-            hard += pop->volume[i] * pop->hardness[i];
-        }
+        if (pop->multiplicity)
+            for (int64_t i = 0; i < pop->n; i++) {
+                double v = pop->multiplicity[i] * pop->volume[i];
+                held += v;
+                hard += v * pop->hardness[i];
+            }
+        else
+            for (int64_t i = 0; i < pop->n; i++) {
+                held += pop->volume[i];
+                hard += pop->volume[i] * pop->hardness[i];
+            }
         double coating = hard / held;
         double rate = catch_rate(P, coating), remaining = t_end - *t, dt, p;
         int arrive = rate * remaining <= P->catch_probability * (1.0 + ARRIVAL_TOLERANCE);

@@ -10,6 +10,7 @@ import numpy as np
 
 from model.engine.compiled import build
 from model.engine.compiled.gate import COUNTERS, HARDNESS_LAWS, READINGS, code
+from model.engine.population import MULTIPLICITY
 from model.physics.collision import PLASTIC_COMPLIANCE_RATIO, hertz_compliance
 from model.physics.mills.speeds import caught_speed_atoms
 
@@ -118,6 +119,7 @@ POP_ARRAYS = (
     ("last_impact", "last_impact_time"),
     ("formation_strain", "formation_strain"),
     ("layers", "layers"),
+    ("multiplicity", "multiplicity"),
 )
 
 
@@ -224,8 +226,10 @@ class CompiledStepper:
             self.params.speed_atom_count = len(self.speed_atoms)
         self.streams = _Streams(*(_bitgen(engine.streams[name]) for name in STREAMS))
         pop = engine.pop
-        # n <= 2 target after each step and fractures at most double it within one.
-        pop._reserve(4 * engine.target + 4)
+        # n <= 2 target after each step and fractures at most double it within one (with
+        # multiplicities, after the leaders' pieces, at most twice as many, and the classes
+        # of one that rescaling leaves: a margin for those and for the joined remainders).
+        pop._reserve(8 * engine.target + 1024 if MULTIPLICITY in pop else 4 * engine.target + 4)
         pop.pack()
         self.capacity = pop._capacity
         self.pop = _Pop()

@@ -7,6 +7,7 @@ values of s = v / <v> (<v> the mean over collisions, `mill.impact_velocity`) dra
 that weighted distribution: an impact takes atoms[floor(u ATOMS)] for u uniform in [0, 1).
 """
 
+import functools
 import math
 
 import numpy as np
@@ -45,6 +46,7 @@ def _weighted_atoms(values: np.ndarray) -> np.ndarray:
     return ordered[np.minimum(np.searchsorted(cumulative, probabilities), len(ordered) - 1)]
 
 
+@functools.cache  # the same for every scene (5 ms of erf): computed once, read-only
 def _granular_atoms() -> np.ndarray:
     """Rayleigh speeds with mean 1, weighted by speed: the Maxwell (chi, 3 degrees)
     distribution of scale sigma, F(x) = erf(x/2^(1/2)) - (2/pi)^(1/2) x exp(-x^2/2)."""
@@ -52,7 +54,9 @@ def _granular_atoms() -> np.ndarray:
     erf = np.vectorize(math.erf)(x / math.sqrt(2.0))
     cdf = erf - math.sqrt(2.0 / math.pi) * x * np.exp(-(x**2) / 2.0)
     probabilities = (np.arange(ATOMS) + 0.5) / ATOMS
-    return RAYLEIGH_SIGMA * np.interp(probabilities, cdf, x)
+    atoms = RAYLEIGH_SIGMA * np.interp(probabilities, cdf, x)
+    atoms.flags.writeable = False
+    return atoms
 
 
 def reduced_mass(mill, ball_mass: float) -> float:
