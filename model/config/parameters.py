@@ -203,10 +203,10 @@ NUMERICS_FIELDS: dict[str, Field] = {
         "numpy",
     ),
     "species_shares": _choice(
-        "simulation particles per species at the start: 'equal' shares (per-species weights) "
-        "or shares by 'number' of real particles (one common weight)",
-        "equal",
+        "simulation particles per species at the start: by 'number' of real particles (one "
+        "common weight) or 'equal' shares (per-species weights)",
         "number",
+        "equal",
     ),
 }
 
@@ -266,5 +266,5 @@ NUMERICS_DEFAULTS = {
     "particles": 4096,
     "catch_probability": 0.25,
     "kernel": "auto",
-    "species_shares": "equal",
+    "species_shares": "number",
 }

@@ -67,11 +67,6 @@ class Engine:
         self.counters: dict[str, int] = {}
         self.tally = {"impacts": 0.0, "welds": 0.0, "encapsulations": 0.0, "fractures": 0.0}
         self._freed: list[np.ndarray] = []
-        # a leader's pieces this step (Engine._split_leaders), the slots that welded and the
-        # fragments of those that fractured: what _join_pieces needs
-        self._families: list[list[int]] = []
-        self._welded: set[int] = set()
-        self._fragments: dict[int, int] = {}
         self.processes = [cls(self) for cls in process_classes(scene.effects)]
         # Without welds or fractures the population never changes: no pairing, no rescaling.
         self.pairing = any(EFFECTS[name].changes_population for name in scene.effects)
@@ -172,21 +167,26 @@ class Engine:
         pop = self.pop
         n = pop.n
         draw = self.streams["impacts"].random(n)
-        self._families = []
         if self.pairing:
-            weighted = MULTIPLICITY in pop
+            # all of multiplicity 1 (as mixtures often become): the equal-weight pairing
+            weighted = MULTIPLICITY in pop and np.max(pop[MULTIPLICITY]) > 1.0
             multiplicity = pop[MULTIPLICITY] if weighted else None
             m, padded = draw_m(multiplicity, n, self.streams["pairing"])
             pairs = weighted_pairs(multiplicity, m, padded) if weighted else uniform_pairs(n, m)
-            caught = draw[pairs.key] < p
-            leaders, second = pairs.first[caught], pairs.second[caught]
+            # a pair is caught by its first member's draw; a lighter member of a group by
+            # its own: it meets a piece of the leader in a collision of its own
+            grouped = (multiplicity[pairs.first] > multiplicity[pairs.second]) if weighted else 0
+            keys = np.where(grouped, pairs.second, pairs.key)
+            caught = draw[keys] < p
+            first, second, keys = pairs.first[caught], pairs.second[caught], keys[caught]
             singles = pairs.singles[draw[pairs.singles] < p]
-            first, pieces, piece_keys = leaders, np.zeros(0, dtype=int), np.zeros(0, dtype=int)
+            pieces = leaders = np.zeros(0, dtype=int)
             if weighted:
-                first, pieces, piece_keys = self._split_leaders(leaders, second, pairs.leftover)
+                first, pieces, leaders = self._split_pieces(
+                    first, second, grouped[caught], pairs.leftover, draw < p
+                )
             slots = np.concatenate((first, second, singles, pieces))
-            # pair members share their draws (in a group: the leader's)
-            key = np.concatenate((leaders, leaders, singles, piece_keys))
+            key = np.concatenate((keys, keys, singles, leaders))  # a pair shares its draws
             count = len(first)
         else:
             slots = key = np.flatnonzero(draw < p)
@@ -197,48 +197,60 @@ class Engine:
         self.particle_impacts += len(slots)
         for process in self.processes:
             process.impact(ctx)
-        if self._families:
-            self._join_pieces()
         if self._freed:
             self.pop.remove(np.concatenate(self._freed))
             self._freed = []
         if self.pairing:
             self.pop.rescale(self.target, self._size_order)
 
-    def _split_leaders(self, leaders, second, leftover):
-        """A leader meets each lighter member of its group with a piece of itself the size
-        of that member's block: the first piece keeps the leader's slot, the others and the
-        units no member meets (`leftover`, a piece without a partner) are copies appended.
-        Returns the pairs' first slots and the partnerless pieces with their leaders."""
+    def _split_pieces(self, first, second, grouped, leftover, caught):
+        """Split off each group leader the pieces this step's collisions take: one the size
+        of each caught lighter member's block (that pair's first), one for its units that
+        meet no one where its own draw catches them (a single).  The leader keeps the rest,
+        written as powers of two (its slot the highest; freed if nothing is left).  Returns
+        the pairs' first slots, the partnerless pieces and their leaders."""
         pop = self.pop
-        multiplicity = pop[MULTIPLICITY]
-        size = multiplicity[second].copy()  # each piece the size of its member's block
-        repeated = np.zeros(len(leaders), dtype=bool)
-        repeated[1:] = leaders[1:] == leaders[:-1]
-        first = leaders.copy()
-        first[repeated] = pop.duplicate(leaders[repeated])
-        heads = leaders[~repeated]
-        lone = heads[leftover[heads] > 0]
+        leaders = first[grouped]
+        size = pop[MULTIPLICITY][second[grouped]].copy()
+        # the units a leader's own draw catches with no one to meet, as powers of two
+        alone = np.flatnonzero((leftover > 0) & caught)
+        lone, rest = _powers_of_two(alone, leftover[alone].astype(int))
+        first = first.copy()
+        first[grouped] = pop.duplicate(leaders)
         pieces = pop.duplicate(lone)
         multiplicity = pop[MULTIPLICITY]  # duplicate may have moved the arrays
-        multiplicity[first] = size
-        multiplicity[pieces] = leftover[lone]
-        # the families of pieces that share one leader's collision and state
-        extra = dict(zip(lone.tolist(), pieces.tolist(), strict=True))
-        for group in np.split(first, np.flatnonzero(~repeated)[1:]) if len(first) else []:
-            family = group.tolist() + ([extra[group[0]]] if group[0] in extra else [])
-            if len(family) > 1:
-                self._families.append(family)
+        multiplicity[first[grouped]] = size
+        multiplicity[pieces] = rest
+        np.subtract.at(multiplicity, leaders, size)
+        np.subtract.at(multiplicity, lone, rest)
+        for leader in np.unique(np.concatenate((leaders, alone))):
+            remaining = int(pop[MULTIPLICITY][leader])
+            if remaining == 0:
+                self._freed.append(np.array([leader]))
+                continue
+            copies, powers = _powers_of_two(np.array([leader]), np.array([remaining]))
+            pop[MULTIPLICITY][leader] = powers[0]
+            new = pop.duplicate(copies[1:])
+            pop[MULTIPLICITY][new] = powers[1:]
         return first, pieces, lone
 
-    def _size_order(self) -> np.ndarray:
-        """Particles sorted by multiplicity, main species, then volume: neighbours to merge
-        pairwise."""
+    def _size_order(self):
+        """Neighbours to merge pairwise: particles sorted by main species, then volume.
+
+        With multiplicities, one order per main species, the most numerous first (equal
+        shares among the species still found as the main one of particles), each sorted by
+        multiplicity, then volume (Population._merge_classes): the pieces a step splits off
+        pile up in the heavier species, not in the others."""
         pop = self.pop
         main = np.argmax(pop["composition"], axis=1) if "composition" in pop else np.zeros(pop.n)
-        if MULTIPLICITY in pop:
-            return np.lexsort((pop.volume, main, pop[MULTIPLICITY]))
-        return np.lexsort((pop.volume, main))
+        if MULTIPLICITY not in pop:
+            return np.lexsort((pop.volume, main))
+        counts = np.bincount(main, minlength=self.species)
+        return (
+            members[np.lexsort((pop.volume[members], pop[MULTIPLICITY][members]))]
+            for s in np.argsort(-counts, kind="stable")
+            if len(members := np.flatnonzero(main == s))
+        )
 
     def count(self, name: str, mask) -> None:
         self.counters[name] += int(np.count_nonzero(mask))
@@ -257,9 +269,7 @@ class Engine:
         ctx.fractured[positions] = True
         for process in self.processes:
             process.split(ctx, slots, parent)
-        fragments = pop.duplicate(slots)  # the second fragment, identical to the first
-        if self._families:
-            self._fragments.update(zip(slots.tolist(), fragments.tolist(), strict=True))
+        pop.duplicate(slots)  # the second fragment, identical to the first
 
     def weld(self, ctx, first, second, encapsulated) -> None:
         """Join the caught particles at positions `first` and `second` pairwise.
@@ -277,31 +287,6 @@ class Engine:
         for process in self.processes:
             process.merge(ctx, a, b, into, encapsulated)
         self._freed.append(gone)
-        if self._families:
-            self._welded.update(into.tolist() + gone.tolist())
-
-    def _join_pieces(self) -> None:
-        """The pieces of a leader that did not weld are one particle again (they shared its
-        collision and are identical; if it fractured, so are their fragments): the first
-        takes their multiplicities, summed and written as powers of two (one particle
-        each), and the others are freed."""
-        pop = self.pop
-        for family in self._families:
-            unwelded = [slot for slot in family if slot not in self._welded]
-            joined = [unwelded]
-            if unwelded and unwelded[0] in self._fragments:
-                joined.append([self._fragments[slot] for slot in unwelded])
-            for pieces in joined:
-                if not pieces:
-                    continue
-                multiplicity = pop[MULTIPLICITY]
-                total = int(np.sum(multiplicity[pieces]))
-                self._freed.append(np.asarray(pieces[1:], dtype=int))
-                powers = [1 << bit for bit in range(total.bit_length()) if total >> bit & 1]
-                multiplicity[pieces[0]] = powers[-1]
-                copies = pop.duplicate(np.full(len(powers) - 1, pieces[0]))
-                pop[MULTIPLICITY][copies] = powers[-2::-1]
-        self._families, self._welded, self._fragments = [], set(), {}
 
     def _merge_core(self, a, b, into):
         pop = self.pop
@@ -374,6 +359,16 @@ class Engine:
             "Conventions": "CF-1.10",
         }
         return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def _powers_of_two(owners, amounts) -> tuple[np.ndarray, np.ndarray]:
+    """Each owner's amount as powers of two, highest first: (owner of each, its power)."""
+    owner, power = [], []
+    for who, amount in zip(owners.tolist(), amounts.tolist(), strict=True):
+        bits = [1 << bit for bit in range(amount.bit_length() - 1, -1, -1) if amount >> bit & 1]
+        owner += [who] * len(bits)
+        power += bits
+    return np.array(owner, dtype=int), np.array(power, dtype=float)
 
 
 def _apportion(total: int, fractions) -> np.ndarray:

@@ -17,9 +17,9 @@ Uniform multiplicities (one common weight) give the line of particles itself and
 from all n: the pairing of the equal-weight scheme, unchanged.  K is padded to a multiple of
 the largest multiplicity; a block whose image falls in the padding has no partner.
 
-A pair is caught together (by its first member's draw; in a group, the leader's), so its
-members share their draws: `Pairs.key` names, for each pair, the particle whose draws the
-pair reads.
+A pair of equal size is caught together by its first member's draw (`Pairs.key`), and its
+members share their draws; a lighter member of a group is caught by its own and meets a
+piece of the leader in a collision of its own (Engine._split_pieces).
 """
 
 from dataclasses import dataclass
@@ -31,7 +31,7 @@ import numpy as np
 class Pairs:
     """One step's pairing, in particle indices; pairs in ascending layout order of `first`."""
 
-    first: np.ndarray  # the pair's leader: the first member, or the heavier particle
+    first: np.ndarray  # the first member, or the heavier particle (a group's leader)
     second: np.ndarray  # its partner (a member of the leader's group where sizes differ)
     singles: np.ndarray  # particles with no partner, ascending
     leftover: np.ndarray  # per particle: units of its block without a partner (groups only)

@@ -7,15 +7,15 @@ the lightest 1; docs/model.md 3.5).  Pairing follows real particles by number
 
 - a fracture turns one simulation particle into two, each with half the volume;
 - a weld turns two of one multiplicity into one holding both volumes (and species
-  volumes); a heavier particle meets lighter ones through pieces of itself, split off for
-  the step (Engine._split_leaders) and joined again unless they welded.
+  volumes); a heavier particle meets lighter ones through pieces of itself, split off in
+  their collisions (Engine._split_pieces).
 
 The number of simulation particles `n` therefore drifts; `rescale` keeps it between
 target/2 and 2 target (docs/model.md, "Population scheme"):
 
 - below target/2 every particle is split into two of half the weight (exact);
-- above 2 target, neighbours in (multiplicity, main species, size) are merged in pairs into
-  one of double the weight carrying their mean particle: the mean volume and species
+- above 2 target, neighbours in (main species, multiplicity, size) are merged in pairs into
+  one of double the weight (or multiplicity) carrying their mean particle: the mean volume and species
   volumes (so powder mass per species and the real particle count stay exact) and the
   volume-weighted mean of every other state.  This smooths the distribution at the
   spacing of neighbours, a bias that falls as the population grows.
@@ -135,7 +135,7 @@ class Population:
         while self.n > 2 * target:
             if MULTIPLICITY not in self._arrays:
                 self._merge_neighbours(order_key())
-            elif not self._merge_classes(order_key()):
+            elif not any(self._merge_classes(order) for order in order_key()):
                 return  # every class holds one particle: nothing to merge
 
     def _merge_classes(self, order) -> bool:

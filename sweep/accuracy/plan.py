@@ -102,13 +102,13 @@ KNOBS = (
         (1.0, 0.5),
         bias_order=1.0,  # a first-order time step
     ),
-    # How the species share the particles: by number (one common weight) or equally (each
-    # its own weight); the latter is the reference (docs/model.md 3.5).
+    # How the species share the particles: equally (each its own weight) or by number (one
+    # common weight, the default and the reference; docs/model.md 3.5).
     Knob(
         "species_shares",
         "simulation particles per species at the start",
-        ("number", "equal"),
-        ("number", "equal"),
+        ("equal", "number"),
+        ("equal", "number"),
         applies=_mixtures,
         bias_order=None,
     ),

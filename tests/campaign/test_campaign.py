@@ -411,7 +411,7 @@ def test_default_campaign_sweeps_around_table_a1():
         "particles": 4096,
         "catch_probability": 0.25,
         "kernel": "auto",
-        "species_shares": "equal",
+        "species_shares": "number",
     }
     assert (scene.milling_time, scene.output_interval) == (8 * 3600.0, 300.0)
 

@@ -204,7 +204,7 @@ def test_reference_is_the_finest_value_of_every_knob(tmp_path):
         "particles": 16384,
         "catch_probability": 0.125,
         "kernel": "auto",
-        "species_shares": "equal",  # the scene's own: one species has nothing to share
+        "species_shares": "number",  # the scene's own: one species has nothing to share
     }
     assert plan.seeds == study_plan.DEFAULT_SEEDS and plan.reference_seeds == 2 * plan.seeds
     assert plan.quantities == ("d50", "hardness_mean", "shape_factor_mean")
@@ -232,7 +232,8 @@ volume_fraction = 0.01
 
 def test_a_mixture_is_studied_for_each_species_d50_and_the_shares(tmp_path):
     """Each species' d50 is a quantity of its own, and how the species share the particles
-    a knob: by number (one weight) against equal shares (each its own), the reference."""
+    a knob: equal shares (each its own weight) against shares by number (one weight), the
+    reference."""
     path = tmp_path / "mixture.toml"
     path.write_text(MIXTURE.format(sweep=""), encoding="utf-8")
     result = invoke(path, "--quick", "--out", tmp_path / "out")
@@ -246,9 +247,9 @@ def test_a_mixture_is_studied_for_each_species_d50_and_the_shares(tmp_path):
         "d50_Y2O3",
     ]
     rows = statistics.knob_rows(ds, "species_shares")
-    assert [ds["value_label"].values[i] for i in rows] == ["number", "equal"]
-    assert ds.attrs["reference_species_shares"] == "equal"
-    # the oxide's d50 by number is an error of its own, against the equal-share reference
+    assert [ds["value_label"].values[i] for i in rows] == ["equal", "number"]
+    assert ds.attrs["reference_species_shares"] == "number"
+    # the oxide's d50 with equal shares is an error of its own, against the reference
     assert float(ds["error_mean"][rows[0], 4]) > 0.0
     # 2 um radius; the volumes are adjusted by up to 1/n_s so that the masses are exact
     assert float(ds["reference_d50_Y2O3"][0]) == pytest.approx(4e-6, rel=1e-2)

@@ -273,8 +273,8 @@ def one_species(effects=FIVE, time="30 min", **physics):
 
 def test_both_ways_of_rescaling_the_population_match_numpy():
     """Welding alone halves the count until every particle is split; fracture alone doubles
-    it until neighbours merge (with an odd count, three at once): for two species, ordered
-    by main species and volume."""
+    it until neighbours merge (with an odd count, three at once); with two species of their
+    own weights, within the species most over its share, by multiplicity and volume."""
     start = Engine(one_species()).pop.weight
     shrinking, _ = assert_same_run(one_species(("deformation", "hardening", "welding"), "1 h"))
     assert shrinking.pop.weight < start  # split: weight halved
@@ -288,8 +288,9 @@ def test_both_ways_of_rescaling_the_population_match_numpy():
         particles=256,
         seed=3,
     )
-    merged, _ = assert_same_run(two)
-    assert merged.pop.weight > Engine(two).pop.weight
+    merged, _ = assert_same_run(two)  # per species, the most crowded first, by multiplicity
+    start = Engine(two).pop
+    assert merged.pop.real_count() / merged.pop.n > 2 * start.real_count() / start.n
 
 
 @pytest.mark.parametrize(

@@ -209,6 +209,7 @@ typedef struct {
 typedef struct {
     double *ductile; /* 1 where mostly ductile (common.is_ductile), else 0 */
     double *tensile, *delta, *critical, *prefactor, *power, *dispersoid;
+    double *tmp; /* scratch of mix_properties */
 } Mixed;
 
 /* Scratch arrays, one per role, each `capacity` long (`capacity * species` for the
@@ -225,13 +226,12 @@ typedef struct {
     int64_t *slots, *index, *removed, *into, *gone, *member_a, *member_b;
     int64_t *key; /* each caught particle's pair's draws: its first member's (a group's leader) */
     unsigned char *fractured, *dead, *decision, *encapsulated;
-    /* Weighted pairing (multiplicities): the layout, the leaders' pieces this step (families
-     * of slots, `family_start` into `family`), their fragments (slot + 1, 0: none) and the
-     * slots that welded. */
-    int64_t *layout, *offset, *family, *family_start, *fragment_of;
+    /* Weighted pairing (multiplicities): the layout of blocks, each leader's units that meet
+     * no one, the singles (flags), and the leaders freed because their pieces took them all. */
+    int64_t *layout, *offset;
     double *leftover;
-    unsigned char *welded, *lone;
-    int64_t families;
+    unsigned char *lone;
+    int64_t freed;
     Arrays arrays;
 } Work;
 
@@ -311,7 +311,9 @@ static inline void copy_particle(const Arrays *arrays, int64_t to, int64_t from)
 {
     for (int i = 0; i < arrays->count; i++) {
         const int64_t w = arrays->width[i];
-        for (int64_t s = 0; s < w; s++) arrays->of[i][to * w + s] = arrays->of[i][from * w + s];
+        double *a = arrays->of[i];
+        if (w == 1) a[to] = a[from];
+        else memcpy(a + to * w, a + from * w, (size_t)w * sizeof(double));
     }
 }
 
@@ -429,15 +431,6 @@ static int size_order(const Params *P, const Pop *pop, int64_t *order)
         memcpy(order, spare, (size_t)n * sizeof(int64_t));
         free(count);
     }
-    if (pop->multiplicity) { /* stable, by class (log2 of the multiplicity), ascending */
-        int64_t count[65] = {0};
-        for (int64_t i = 0; i < n; i++)
-            count[__builtin_ctzll((uint64_t)pop->multiplicity[i]) + 1]++;
-        for (int c = 1; c <= 64; c++) count[c] += count[c - 1];
-        for (int64_t j = 0; j < n; j++)
-            spare[count[__builtin_ctzll((uint64_t)pop->multiplicity[order[j]])]++] = order[j];
-        memcpy(order, spare, (size_t)n * sizeof(int64_t));
-    }
     free(key), free(spare_key), free(spare), free(main);
     return OK;
 }
@@ -473,16 +466,16 @@ static void normalise(Pop *pop)
     pop->weight *= lightest;
 }
 
-/* Population._merge_classes with Engine._size_order: neighbours merged pairwise within
- * each multiplicity, taking twice the multiplicity; the last three of an odd class into one. */
-static int merge_classes(const Params *P, Pop *pop, Work *w)
+/* Population._merge_classes on `order` (`count` particles, sorted by multiplicity, then
+ * volume): neighbours merged pairwise within each multiplicity, taking twice the
+ * multiplicity; the last three of an odd class into one. */
+static int merge_classes(Pop *pop, Work *w, const int64_t *order, int64_t count)
 {
-    int64_t n = pop->n, *order = w->index, *list = w->slots;
+    int64_t n = pop->n, *list = w->slots;
     double *M = pop->multiplicity;
-    if (size_order(P, pop, order) != OK) return ERR_MEMORY;
     int64_t *first = w->into, *second = w->gone, pairs = 0;
-    for (int64_t start = 0, end; start < n; start = end) {
-        for (end = start + 1; end < n && M[order[end]] == M[order[start]]; end++) continue;
+    for (int64_t start = 0, end; start < count; start = end) {
+        for (end = start + 1; end < count && M[order[end]] == M[order[start]]; end++) continue;
         int64_t stop = end;
         if (end - start < 2) continue;
         if ((end - start) % 2) {
@@ -504,6 +497,59 @@ static int merge_classes(const Params *P, Pop *pop, Work *w)
     return OK;
 }
 
+/* Engine._size_order with multiplicities, and the merge: the most numerous species first,
+ * by main species (np.argmax of the composition); its particles by multiplicity, then
+ * volume; the next species only where that one has nothing to merge. */
+static int merge_species(const Params *P, Pop *pop, Work *w)
+{
+    const int64_t n = pop->n, S = P->species;
+    int64_t *main = w->member_a, *members = w->member_b, *order = w->index;
+    int64_t *counts = calloc((size_t)S, sizeof(int64_t)), *ranking = malloc((size_t)S * 8);
+    double *volume = malloc((size_t)n * sizeof(double));
+    uint64_t *key = malloc((size_t)n * 8), *spare_key = malloc((size_t)n * 8);
+    int64_t *spare = malloc((size_t)n * 8);
+    int status = NOTHING_TO_MERGE;
+    if (!counts || !ranking || !volume || !key || !spare_key || !spare) status = ERR_MEMORY;
+    for (int64_t i = 0; status != ERR_MEMORY && i < n; i++) {
+        int64_t best = 0;
+        for (int64_t s = 1; pop->composition && s < S; s++)
+            best = pop->composition[i * S + s] > pop->composition[i * S + best] ? s : best;
+        main[i] = best;
+        counts[best]++;
+    }
+    for (int64_t r = 0; status != ERR_MEMORY && r < S; r++) { /* stable, most crowded first */
+        int64_t j = r;
+        ranking[r] = r;
+        while (j > 0 && counts[ranking[j - 1]] < counts[r]) {
+            ranking[j] = ranking[j - 1];
+            j--;
+        }
+        ranking[j] = r;
+    }
+    for (int64_t r = 0; status == NOTHING_TO_MERGE && r < S; r++) {
+        int64_t count = 0;
+        for (int64_t i = 0; i < n; i++) {
+            members[count] = i;
+            count += main[i] == ranking[r];
+        }
+        if (count == 0) continue;
+        for (int64_t j = 0; j < count; j++) volume[j] = pop->volume[members[j]];
+        argsort_volume(volume, count, order, key, spare_key, spare);
+        int64_t classes[65] = {0}; /* then stable by class: multiplicity ascending */
+        for (int64_t j = 0; j < count; j++)
+            classes[__builtin_ctzll((uint64_t)pop->multiplicity[members[j]]) + 1]++;
+        for (int c = 1; c <= 64; c++) classes[c] += classes[c - 1];
+        for (int64_t j = 0; j < count; j++) {
+            int64_t particle = members[order[j]];
+            spare[classes[__builtin_ctzll((uint64_t)pop->multiplicity[particle])]++] = particle;
+        }
+        memcpy(order, spare, (size_t)count * sizeof(int64_t));
+        status = merge_classes(pop, w, order, count);
+    }
+    free(counts), free(ranking), free(volume), free(key), free(spare_key), free(spare);
+    return status;
+}
+
 /* Population.rescale */
 static int rescale(const Params *P, Pop *pop, Work *w)
 {
@@ -514,7 +560,7 @@ static int rescale(const Params *P, Pop *pop, Work *w)
         pop->weight *= 0.5;
     }
     while (pop->n > 2 * P->target) {
-        int status = pop->multiplicity ? merge_classes(P, pop, w) : merge_neighbours(P, pop, w);
+        int status = pop->multiplicity ? merge_species(P, pop, w) : merge_neighbours(P, pop, w);
         if (status == NOTHING_TO_MERGE) return OK;
         if (status != OK) return status;
     }
@@ -547,35 +593,45 @@ HOT mix_properties(const Params *P, int64_t caught, const double *restrict comp,
         }
         return;
     }
-    for (int64_t k = 0; k < caught; k++) {
-        const double *c = comp + k * S;
-        double ductile = 0.0, tensile = 0.0, modulus = 0.0, poisson = 0.0, dispersoid = 0.0;
-        for (int64_t s = 0; s < S; s++) {
-            ductile += c[s] * of[s].ductile;
-            tensile += c[s] * of[s].tensile_strength;
-            modulus += c[s] * of[s].elastic_modulus;
-            poisson += c[s] * of[s].poisson_ratio;
-            dispersoid += c[s] * of[s].dispersoid;
+    /* species outermost, so that each loop over the caught particles vectorises */
+    double *ductile = m.ductile, *modulus = m.delta, *poisson = m.critical;
+    for (int64_t k = 0; k < caught; k++)
+        ductile[k] = m.tensile[k] = modulus[k] = poisson[k] = m.dispersoid[k] = 0.0;
+    for (int64_t s = 0; s < S; s++) {
+        const Species one = of[s];
+        for (int64_t k = 0; k < caught; k++) {
+            const double c = comp[k * S + s];
+            ductile[k] += c * one.ductile;
+            m.tensile[k] += c * one.tensile_strength;
+            modulus[k] += c * one.elastic_modulus;
+            poisson[k] += c * one.poisson_ratio;
+            m.dispersoid[k] += c * one.dispersoid;
         }
-        m.ductile[k] = ductile >= 0.5;
-        m.tensile[k] = tensile;
-        m.delta[k] = P->compliance_factor * ((1.0 - poisson * poisson) / (PI * modulus));
-        m.dispersoid[k] = dispersoid;
+    }
+    const double factor = P->compliance_factor;
+    for (int64_t k = 0; k < caught; k++) {
+        ductile[k] = ductile[k] >= 0.5;
+        m.delta[k] = factor * ((1.0 - poisson[k] * poisson[k]) / (PI * modulus[k]));
     }
     if (!P->fracture) return;
-    for (int64_t k = 0; k < caught; k++) {
-        const double *c = comp + k * S;
-        double j = 0.0, coefficient = 0.0, exponent = 0.0, critical = 0.0;
-        for (int64_t s = 0; s < S; s++) {
-            j += c[s] * of[s].critical_j;
-            coefficient += c[s] * of[s].strength_coefficient;
-            exponent += c[s] * of[s].hardening_exponent;
-            critical += c[s] * of[s].critical_strain;
+    double *j = m.prefactor, *coefficient = m.power, *exponent = m.critical, *critical = m.tmp;
+    for (int64_t k = 0; k < caught; k++) j[k] = coefficient[k] = exponent[k] = critical[k] = 0.0;
+    for (int64_t s = 0; s < S; s++) {
+        const Species one = of[s];
+        for (int64_t k = 0; k < caught; k++) {
+            const double c = comp[k * S + s];
+            j[k] += c * one.critical_j;
+            coefficient[k] += c * one.strength_coefficient;
+            exponent[k] += c * one.hardening_exponent;
+            critical[k] += c * one.critical_strain;
         }
-        double exponent_m = 1.0 / exponent; /* fracture.log_critical_crack_length */
-        m.prefactor[k] = log(j) + exponent_m * log(coefficient) - log(PI) - 0.5 * log(exponent_m);
+    }
+    const double log_pi = log(PI);
+    for (int64_t k = 0; k < caught; k++) {
+        double exponent_m = 1.0 / exponent[k]; /* fracture.log_critical_crack_length */
+        m.prefactor[k] = log(j[k]) + exponent_m * log(coefficient[k]) - log_pi - 0.5 * log(exponent_m);
         m.power[k] = exponent_m + 1.0;
-        m.critical[k] = critical;
+        m.critical[k] = critical[k];
     }
 }
 
@@ -1001,10 +1057,10 @@ static int64_t block_from(const int64_t *offset, int64_t n, int64_t u)
 }
 
 /* Engine._step's pairing and catch where the particles have multiplicities:
- * pairing.draw_m and weighted_pairs, then Engine._split_leaders (a leader's pieces for its
- * lighter members, and one for the units none meets).  Fills slots, key and position as
- * catch_particles does, [pair firsts, seconds, singles, partnerless pieces], and the
- * families of pieces; returns the number caught, or a negative error. */
+ * pairing.draw_m and weighted_pairs, then Engine._split_pieces (a leader's pieces for its
+ * caught lighter members, and those for the caught units none meets).  Fills slots, key and position as
+ * catch_particles does, [pair firsts, seconds, singles, partnerless pieces], and flags
+ * the leaders left with nothing in `dead`; returns the number caught, or a negative error. */
 static int64_t catch_weighted(const Params *P, Pop *pop, Work *w, Streams *rng, double p,
                               int64_t *pairs_out)
 {
@@ -1028,14 +1084,19 @@ static int64_t catch_weighted(const Params *P, Pop *pop, Work *w, Streams *rng, 
     offset[0] = 0;
     for (int64_t l = 0; l < n; l++) offset[l + 1] = offset[l] + (int64_t)M[layout[l]];
     /* the pairs, in layout order of their leaders; the singles flagged by particle */
-    int64_t *first = w->into, *second = w->gone, pairs = 0;
+    int64_t *first = w->into, *second = w->gone, pairs = 0, a = n - 1, last = padded;
     for (int64_t l = 0; l < n; l++) {
         const int64_t block = (int64_t)M[layout[l]];
-        int64_t image = ((m + 1 - offset[l] - block) % padded + padded) % padded;
+        int64_t image = m + 1 - offset[l + 1]; /* in (-padded, padded): no division */
+        image += image < 0 ? padded : 0;
         w->leftover[layout[l]] = 0.0;
         w->lone[layout[l]] = image >= units;
         if (image >= units) continue;
-        int64_t a = block_at(offset, n, image), size = (int64_t)M[layout[a]];
+        /* the images descend with l, but for one wrap: step back from the last one found */
+        if (image > last) a = block_at(offset, n, image);
+        while (offset[a] > image) a--;
+        last = image;
+        int64_t size = (int64_t)M[layout[a]];
         if (size == block && offset[a] == image) {
             w->lone[layout[l]] = a == l;
             if (l < a) first[pairs] = layout[l], second[pairs++] = layout[a];
@@ -1049,66 +1110,82 @@ static int64_t catch_weighted(const Params *P, Pop *pop, Work *w, Streams *rng, 
             w->leftover[layout[l]] = (double)(block - covered);
         }
     }
-    /* the catch: a pair by its leader's draw, a single by its own */
-    int64_t caught_pairs = 0, *slots = w->slots;
+    /* the catch: a pair of equal size by its first member's draw; a lighter member of a
+     * group by its own (it meets a piece of the leader in a collision of its own) */
+    int64_t caught_pairs = 0, *slots = w->slots, *key = w->index;
     for (int64_t q = 0; q < pairs; q++) {
-        first[caught_pairs] = first[q], second[caught_pairs] = second[q];
-        caught_pairs += draw[first[q]] < p;
+        const int64_t k = M[first[q]] > M[second[q]] ? second[q] : first[q];
+        first[caught_pairs] = first[q], second[caught_pairs] = second[q], key[caught_pairs] = k;
+        caught_pairs += draw[k] < p;
     }
-    int64_t singles = 0, *single = w->removed;
+    int64_t singles = 0, *single = w->removed, alone = 0, *lone_leader = w->layout;
     for (int64_t i = 0; i < n; i++) {
         single[singles] = i;
         singles += w->lone[i] && draw[i] < p;
+        lone_leader[alone] = i; /* the layout is no longer needed */
+        alone += w->leftover[i] > 0.0 && draw[i] < p;
     }
-    /* Engine._split_leaders: repeated leaders get copies (in pair order), then the heads
-     * with units left over a partnerless piece each (in head order) */
-    int64_t extra = 0, heads_with_leftover = 0;
+    /* Engine._split_pieces: a piece for each caught member (in pair order), then those a
+     * leader's own draw catches with no one to meet, as powers of two (highest first) */
+    int64_t extra = caught_pairs;
+    for (int64_t a = 0; a < alone; a++)
+        extra += __builtin_popcountll((uint64_t)w->leftover[lone_leader[a]]);
+    if (pop->n + extra > pop->capacity) return ERR_CAPACITY;
     for (int64_t q = 0; q < caught_pairs; q++) {
-        int repeated = q > 0 && first[q] == first[q - 1];
-        extra += repeated;
-        heads_with_leftover += !repeated && w->leftover[first[q]] > 0.0;
-    }
-    if (pop->n + extra + heads_with_leftover > pop->capacity) return ERR_CAPACITY;
-    int64_t *leader = w->index;
-    for (int64_t q = 0; q < caught_pairs; q++) {
-        leader[q] = first[q];
         slots[q] = first[q];
-        if (q > 0 && first[q] == first[q - 1]) {
+        if (M[first[q]] > M[second[q]]) {
             copy_particle(&w->arrays, pop->n, first[q]);
             slots[q] = pop->n++;
         }
     }
     int64_t *piece_key = w->member_b, pieces = 0, *piece = w->member_a;
-    for (int64_t q = 0; q < caught_pairs; q++)
-        if ((q == 0 || leader[q] != leader[q - 1]) && w->leftover[leader[q]] > 0.0) {
-            copy_particle(&w->arrays, pop->n, leader[q]);
-            piece_key[pieces] = leader[q];
-            piece[pieces++] = pop->n++;
-        }
-    for (int64_t q = 0; q < caught_pairs; q++) M[slots[q]] = M[second[q]];
-    for (int64_t t = 0; t < pieces; t++) M[piece[t]] = w->leftover[piece_key[t]];
-    /* the families: a head's pair slots and its partnerless piece, where more than one */
-    int64_t f = 0, members = 0, t = 0, q = 0;
-    w->family_start[0] = 0;
-    while (q < caught_pairs) {
-        int64_t end = q + 1;
-        while (end < caught_pairs && leader[end] == leader[q]) end++;
-        int64_t size = end - q;
-        for (int64_t r = q; r < end; r++) w->family[members + r - q] = slots[r];
-        if (t < pieces && piece_key[t] == leader[q]) w->family[members + size++] = piece[t++];
-        if (size > 1) {
-            members += size;
-            w->family_start[++f] = members;
-        }
-        q = end;
+    for (int64_t a = 0; a < alone; a++) {
+        uint64_t rest = (uint64_t)w->leftover[lone_leader[a]];
+        for (int bit = 63; bit >= 0; bit--)
+            if (rest >> bit & 1) {
+                copy_particle(&w->arrays, pop->n, lone_leader[a]);
+                M[pop->n] = (double)(1ULL << bit);
+                M[lone_leader[a]] -= M[pop->n];
+                piece_key[pieces] = lone_leader[a];
+                piece[pieces++] = pop->n++;
+            }
     }
-    w->families = f;
-    /* slots: [firsts, seconds, singles, pieces]; keys: [leaders, leaders, singles, heads] */
+    for (int64_t q = 0; q < caught_pairs; q++)
+        if (slots[q] != first[q]) {
+            M[slots[q]] = M[second[q]];
+            M[first[q]] -= M[second[q]];
+        }
+    /* the leaders keep what is left, as powers of two (freed if nothing is), ascending */
+    int64_t freed = 0;
+    unsigned char *affected = w->lone;
+    memset(affected, 0, (size_t)n);
+    for (int64_t q = 0; q < caught_pairs; q++) affected[first[q]] = slots[q] != first[q];
+    for (int64_t a = 0; a < alone; a++) affected[lone_leader[a]] = 1;
+    for (int64_t i = 0; i < n; i++) {
+        if (!affected[i]) continue;
+        affected[i] = 0;
+        uint64_t remaining = (uint64_t)M[i];
+        if (remaining == 0) {
+            w->dead[i] = 1;
+            freed++;
+            continue;
+        }
+        int top = 63 - __builtin_clzll(remaining);
+        M[i] = (double)(1ULL << top);
+        if (pop->n + __builtin_popcountll(remaining) - 1 > pop->capacity) return ERR_CAPACITY;
+        for (int bit = top - 1; bit >= 0; bit--)
+            if (remaining >> bit & 1) {
+                copy_particle(&w->arrays, pop->n, i);
+                M[pop->n++] = (double)(1ULL << bit);
+            }
+    }
+    w->freed = freed;
+    /* slots: [firsts, seconds, singles, pieces]; keys: [keys, keys, singles, leaders] */
     int64_t caught = 0;
-    for (int64_t q = 0; q < caught_pairs; q++) w->key[caught++] = leader[q];
+    for (int64_t q = 0; q < caught_pairs; q++) w->key[caught++] = key[q];
     for (int64_t q = 0; q < caught_pairs; q++) {
         slots[caught] = second[q];
-        w->key[caught++] = leader[q];
+        w->key[caught++] = key[q];
     }
     for (int64_t q = 0; q < singles; q++) {
         slots[caught] = single[q];
@@ -1168,7 +1245,6 @@ static int fracture_step(const Params *P, Pop *pop, Work *w, int64_t caught, Tal
         }
         pop->formation_strain[s] = 0.0; /* ForgingFracture.split */
         w->fractured[which[q]] = 1;
-        if (w->families) w->fragment_of[s] = pop->n + 1;
         copy_particle(&w->arrays, pop->n++, s); /* Population.duplicate */
     }
     for (int64_t q = 0; q < fractures; q++) which[q] = slots[which[q]];
@@ -1249,7 +1325,6 @@ static int64_t weld_step(const Params *P, Pop *pop, Work *w, int64_t pairs, doub
                     : (1 - share) * pop->formation_strain[a] + share * pop->formation_strain[b];
         if (P->lamellae) pop->layers[a] += pop->layers[b]; /* LayerCounting.merge */
         w->dead[b] = 1;
-        if (w->families) w->welded[a] = w->welded[b] = 1;
     }
     int64_t *aa = w->member_a, *aba = w->member_b, n_aa = 0, n_aba = 0; /* free by now */
     for (int64_t q = 0; q < welds; q++) {
@@ -1262,48 +1337,15 @@ static int64_t weld_step(const Params *P, Pop *pop, Work *w, int64_t pairs, doub
     return welds;
 }
 
-/* Engine._join_pieces: a family's pieces that did not weld (and their fragments, if they
- * fractured) are one particle again, their multiplicities summed and written as powers of
- * two, the highest in the first piece's slot and the rest in copies; the others are freed
- * (flagged in `dead`).  Clears the step's bookkeeping. */
-static int join_pieces(Pop *pop, Work *w)
-{
-    double *M = pop->multiplicity;
-    for (int64_t f = 0; f < w->families; f++) {
-        int64_t *unwelded = w->removed, count = 0;
-        for (int64_t j = w->family_start[f]; j < w->family_start[f + 1]; j++) {
-            unwelded[count] = w->family[j];
-            count += !w->welded[w->family[j]];
-        }
-        for (int round = 0; round < 2 && count > 0; round++) {
-            if (round == 1) { /* their fragments, if they fractured */
-                if (!w->fragment_of[unwelded[0]]) break;
-                for (int64_t j = 0; j < count; j++) unwelded[j] = w->fragment_of[unwelded[j]] - 1;
-            }
-            double total = 0.0;
-            for (int64_t j = 0; j < count; j++) total += M[unwelded[j]];
-            for (int64_t j = 1; j < count; j++) w->dead[unwelded[j]] = 1;
-            uint64_t bits = (uint64_t)total;
-            int top = 63 - __builtin_clzll(bits);
-            M[unwelded[0]] = (double)(1ULL << top);
-            if (pop->n + __builtin_popcountll(bits) - 1 > pop->capacity) return ERR_CAPACITY;
-            for (int bit = top - 1; bit >= 0; bit--)
-                if (bits >> bit & 1) {
-                    copy_particle(&w->arrays, pop->n, unwelded[0]);
-                    M[pop->n++] = (double)(1ULL << bit);
-                }
-        }
-    }
-    w->families = 0;
-    return OK;
-}
-
 static int step(const Params *P, Pop *pop, Work *w, Streams *rng, double t, double p,
                 double coating, Tally *T)
 {
     const int64_t S = P->species;
     int64_t pairs = 0, wrapped = 0, *slots = w->slots, caught;
-    if (P->pairing && pop->multiplicity)
+    double heaviest = 1.0; /* all of multiplicity 1: the equal-weight pairing (pairing.py) */
+    for (int64_t i = 0; pop->multiplicity && i < pop->n; i++)
+        heaviest = fmax(heaviest, pop->multiplicity[i]);
+    if (P->pairing && heaviest > 1.0)
         caught = catch_weighted(P, pop, w, rng, p, &pairs);
     else
         caught = catch_particles(P, pop, w, rng, p, &pairs, &wrapped);
@@ -1377,13 +1419,7 @@ static int step(const Params *P, Pop *pop, Work *w, Streams *rng, double t, doub
     }
 
     int64_t welds = P->exposure_on && pairs > 0 ? weld_step(P, pop, w, pairs, coating, t, T) : 0;
-    int64_t families = w->families;
-    if (families) {
-        int status = join_pieces(pop, w);
-        if (status != OK) return status;
-        for (int64_t k = 0; k < pop->n; k++) w->welded[k] = 0, w->fragment_of[k] = 0;
-    }
-    if (welds || families)
+    if (welds || w->freed)
         remove_dead(pop, &w->arrays, w->dead, w->removed, dead_list(w->dead, pop->n, w->removed));
     (void)wrapped;
     return P->pairing ? rescale(P, pop, w) : OK;
@@ -1403,9 +1439,9 @@ static double catch_rate(const Params *P, double coating) /* engine.catch_rate *
  * SCRATCH_WIDE of `capacity * species` doubles, 64-byte aligned.  The caller allocates it
  * once, zeroed (the `dead` flags must start clear; every step leaves them clear), and
  * passes it to every call: fresh memory each call would be paid for in page faults. */
-#define SCRATCH_DOUBLES 41
-#define SCRATCH_INTEGERS 13
-#define SCRATCH_BYTES 6
+#define SCRATCH_DOUBLES 42
+#define SCRATCH_INTEGERS 10
+#define SCRATCH_BYTES 5
 #define SCRATCH_WIDE 4
 /* Each array's share, rounded to 64 bytes plus 64 x 5 more, so that arrays read at the
  * same index do not fall on the same cache sets (4 KiB aliasing). */
@@ -1428,12 +1464,12 @@ static void carve(Work *w, unsigned char *memory, int64_t capacity, int64_t spec
         &w->third,     &w->share,     &w->ra,     &w->rb,       &w->ta,        &w->tb,
         &w->Va,        &w->Vb,        &w->fa,     &w->Ha,       &w->Hb,        &w->xa,
         &w->xb,        &w->Sa,        &w->Sb,     &m->ductile,  &m->tensile,   &m->delta,
-        &m->critical,  &m->prefactor, &m->power,  &m->dispersoid, &w->leftover};
+        &m->critical,  &m->prefactor, &m->power,  &m->dispersoid, &w->leftover, &m->tmp};
     int64_t **integers[SCRATCH_INTEGERS] = {
         &w->slots,  &w->index,  &w->removed, &w->into,   &w->gone,         &w->member_a, &w->member_b,
-        &w->key,    &w->layout, &w->offset,  &w->family, &w->family_start, &w->fragment_of};
-    unsigned char **bytes[SCRATCH_BYTES] = {&w->fractured,    &w->dead,    &w->decision,
-                                            &w->encapsulated, &w->welded, &w->lone};
+        &w->key,    &w->layout, &w->offset};
+    unsigned char **bytes[SCRATCH_BYTES] = {&w->fractured, &w->dead, &w->decision,
+                                            &w->encapsulated, &w->lone};
     double **wide[SCRATCH_WIDE] = {&w->comp, &w->ss, &w->comp_b, &w->ss_b};
     for (int i = 0; i < SCRATCH_DOUBLES; i++, at += stride(capacity)) *doubles[i] = (double *)at;
     for (int i = 0; i < SCRATCH_INTEGERS; i++, at += stride(capacity))
@@ -1452,7 +1488,7 @@ int masweep_advance(const Params *P, Pop *pop, Streams *rng, double *t, double t
     int status = OK;
     carve(&w, memory, pop->capacity, P->species);
     w.arrays = arrays_of(P, pop);
-    w.families = 0;
+    w.freed = 0;
     while (status == OK) {
         if (pop->n < 1) {
             status = ERR_EMPTY;
