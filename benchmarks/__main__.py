@@ -8,6 +8,16 @@ import json
 
 from benchmarks import dask_overhead, engine_throughput, memory
 
+#: What the summary line gives of each shipped campaign's first scene.
+SCENE_KEYS = (
+    "kernel",
+    "particle_impacts_per_second",
+    "ratio_to_kernel",
+    "stepping_share",
+    "particle_impacts",
+    "records",
+)
+
 
 def main() -> None:
     engine = engine_throughput.run()
@@ -18,6 +28,10 @@ def main() -> None:
     summary = {
         "particle_impacts_per_second": engine["particle_impacts_per_second"],
         "ratio_to_kernel": engine["ratio_to_kernel"],
+        "scenes": {
+            name: {key: scene[key] for key in SCENE_KEYS}
+            for name, scene in engine["scenes"].items()
+        },
         "dask_overhead_ms_per_scene": pool["overhead_ms_per_scene"],
         "parallel_efficiency_2_workers": pool["efficiency_2_workers"],
         "memory_growth_over_run": mem["growth"],
