@@ -342,11 +342,21 @@ static void remove_dead(Pop *pop, const Arrays *arrays, unsigned char *dead,
     pop->n = keep;
 }
 
-/* The particles flagged in `dead`, in ascending order, into `list`; their number. */
+/* The particles flagged in `dead`, in ascending order, into `list`; their number.  The
+ * flags are few: eight at a time are skipped while all clear. */
 static int64_t dead_list(const unsigned char *dead, int64_t n, int64_t *list)
 {
-    int64_t gone = 0;
-    for (int64_t i = 0; i < n; i++) {
+    int64_t gone = 0, i = 0;
+    for (; i + 8 <= n; i += 8) {
+        uint64_t word;
+        memcpy(&word, dead + i, sizeof word);
+        if (!word) continue;
+        for (int64_t j = i; j < i + 8; j++) {
+            list[gone] = j;
+            gone += dead[j];
+        }
+    }
+    for (; i < n; i++) {
         list[gone] = i;
         gone += dead[i];
     }
@@ -580,15 +590,18 @@ HOT mix_properties(const Params *P, int64_t caught, const double *restrict comp,
 {
     const int64_t S = P->species;
     const Species *of = P->of;
-    if (S == 1) {
+    if (S == 1) { /* the species' own, where a process of the scene reads them */
         const double ductile = of[0].ductile >= 0.5;
-        for (int64_t k = 0; k < caught; k++) {
-            m.ductile[k] = ductile;
-            m.tensile[k] = of[0].tensile_strength;
-            m.delta[k] = of[0].delta;
+        for (int64_t k = 0; k < caught; k++) m.ductile[k] = ductile;
+        for (int64_t k = 0; P->fracture && k < caught; k++) {
             m.critical[k] = of[0].critical_strain;
             m.prefactor[k] = of[0].log_crack_prefactor;
             m.power[k] = of[0].crack_exponent + 1.0;
+        }
+        for (int64_t k = 0; (P->fracture || P->exposure_on) && k < caught; k++)
+            m.tensile[k] = of[0].tensile_strength;
+        for (int64_t k = 0; P->exposure_on && k < caught; k++) {
+            m.delta[k] = of[0].delta;
             m.dispersoid[k] = of[0].dispersoid;
         }
         return;
@@ -859,7 +872,8 @@ HOT fracture_events(const Params *P, int64_t count, double *restrict V, double *
  * dispersoid terms (DispersoidShare) and the tangential ones (ImpactAngles).  Members j and
  * j + pairs of the per-caught arrays form pair j.  Out: decision (the weld holds),
  * encapsulated, and the members that take (`into`) and give (`gone`) the composite. */
-HOT weld_criterion(const Params *P, int64_t pairs, double coating, const double *restrict H,
+static inline void weld_loop(const Params *P, const int angled, const int aba_on,
+                             const int dispersoids_on, int64_t pairs, double coating, const double *restrict H,
                    const double *restrict V, const double *restrict rad,
                    const double *restrict major, const double *restrict x,
                    const double *restrict factor, const double *restrict tan_theta,
@@ -871,8 +885,8 @@ HOT weld_criterion(const Params *P, int64_t pairs, double coating, const double 
 {
     const double flow = P->strength_flow ? 1.0 : 0.0, matching = P->matching;
     const double ratio = P->encapsulation_ratio, c = P->compliance_ratio;
-    const int64_t aa = P->welding, aba = P->encapsulation, zone = P->weld_zone;
-    const int64_t dispersoids = P->dispersoids;
+    const int64_t aa = P->welding, aba = aba_on, zone = P->weld_zone;
+    const int64_t dispersoids = dispersoids_on;
     const double alpha0 = centre_approach(P, coating); /* the zone scales with the approach */
     int64_t blocked = 0;
     for (int64_t j = 0; j < pairs; j++) {
@@ -901,7 +915,7 @@ HOT weld_criterion(const Params *P, int64_t pairs, double coating, const double 
         if (zone) /* contact.contact_radius of the collision, at its speed and angle */
             r = fmin(r, sqrt(0.5 * P->ball_radius * (factor[a] * alpha0)));
         double covered = dispersoids ? matching * x1 * x2 * share : 0.0;
-        double t = tan_theta[a], oblique = obliquity(P, t);
+        double t = angled ? tan_theta[a] : 0.0, oblique = obliquity(P, t);
         double area = PI * (r * r) * fmax(matching * x1 * x2 - covered, 0.0); /* Eq. 5 */
         blocked += dispersoids && area <= 0.0 && attempt && x1 * x2 > 0.0;
         double force = area * strength;                                        /* Eq. 6 */
@@ -916,6 +930,29 @@ HOT weld_criterion(const Params *P, int64_t pairs, double coating, const double 
         gone[j] = encapsulate ? hard : b;
     }
     counters[C_BLOCKED] += blocked;
+}
+
+HOT weld_criterion(const Params *P, int64_t pairs, double coating, const double *restrict H,
+                   const double *restrict V, const double *restrict rad,
+                   const double *restrict major, const double *restrict x,
+                   const double *restrict factor, const double *restrict tan_theta,
+                   const double *restrict ductile, const double *restrict tensile,
+                   const double *restrict delta, const double *restrict dispersoid,
+                   const unsigned char *restrict fractured, unsigned char *restrict decision,
+                   unsigned char *restrict encapsulated, int64_t *restrict into,
+                   int64_t *restrict gone, int64_t *restrict counters)
+{
+    /* the loop specialised on what the scene has, so that head-on A-A pairs skip the rest */
+    const int angled = P->impact_angle != 0, aba = P->encapsulation != 0;
+    const int dispersoids = P->dispersoids != 0;
+    if (!angled && !aba && !dispersoids)
+        weld_loop(P, 0, 0, 0, pairs, coating, H, V, rad, major, x, factor, tan_theta, ductile,
+                  tensile, delta, dispersoid, fractured, decision, encapsulated, into, gone,
+                  counters);
+    else
+        weld_loop(P, angled, aba, dispersoids, pairs, coating, H, V, rad, major, x, factor,
+                  tan_theta, ductile, tensile, delta, dispersoid, fractured, decision,
+                  encapsulated, into, gone, counters);
 }
 
 /* Engine._merge_core with SurfaceExposure.merge: a (in/out) takes b.  Volumes add, shapes
@@ -1383,15 +1420,20 @@ static int step(const Params *P, Pop *pop, Work *w, Streams *rng, double t, doub
     for (int64_t k = 0; k < caught; k++) pop->shape[slots[k]] = w->f[k];
 
     if (P->hardening) {
-        for (int64_t k = 0; k < caught; k++)
-            for (int64_t s = 0; s < S; s++)
-                w->ss[k * S + s] = pop->species_strain[slots[k] * S + s];
+        if (S == 1)
+            for (int64_t k = 0; k < caught; k++) w->ss[k] = pop->species_strain[slots[k]];
+        else
+            for (int64_t k = 0; k < caught; k++)
+                for (int64_t s = 0; s < S; s++)
+                    w->ss[k * S + s] = pop->species_strain[slots[k] * S + s];
         hardening(P, caught, w->strain, w->ss, w->comp, w->H);
-        for (int64_t k = 0; k < caught; k++) {
-            for (int64_t s = 0; s < S; s++)
-                pop->species_strain[slots[k] * S + s] = w->ss[k * S + s];
-            pop->hardness[slots[k]] = w->H[k];
-        }
+        if (S == 1)
+            for (int64_t k = 0; k < caught; k++) pop->species_strain[slots[k]] = w->ss[k];
+        else
+            for (int64_t k = 0; k < caught; k++)
+                for (int64_t s = 0; s < S; s++)
+                    pop->species_strain[slots[k] * S + s] = w->ss[k * S + s];
+        for (int64_t k = 0; k < caught; k++) pop->hardness[slots[k]] = w->H[k];
     }
 
     if (P->exposure_on) {
