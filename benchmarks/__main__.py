@@ -6,7 +6,7 @@ are noisy; absolute times are for orientation only.
 
 import json
 
-from benchmarks import dask_overhead, engine_throughput, memory
+from benchmarks import calibration, dask_overhead, engine_throughput, memory
 
 #: What the summary line gives of each shipped campaign's first scene.
 SCENE_KEYS = (
@@ -25,6 +25,8 @@ def main() -> None:
     pool = dask_overhead.run()
     print()
     mem = memory.run()
+    print()
+    fit = calibration.run()
     summary = {
         "particle_impacts_per_second": engine["particle_impacts_per_second"],
         "ratio_to_kernel": engine["ratio_to_kernel"],
@@ -35,6 +37,8 @@ def main() -> None:
         "dask_overhead_ms_per_scene": pool["overhead_ms_per_scene"],
         "parallel_efficiency_2_workers": pool["efficiency_2_workers"],
         "memory_growth_over_run": mem["growth"],
+        "calibration_evaluations_per_second": fit["evaluations_per_second"],
+        "calibration_runs_per_second": fit["runs_per_second"],
     }
     print(json.dumps(summary))
 

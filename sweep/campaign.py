@@ -3,6 +3,10 @@
 INTERFACE (shared by sweep.execute, sweep.store and the CLI; keep these names):
 
     load_campaign(path) -> Campaign      # validates everything first; raises CampaignError
+    load_campaign(path, max_scenes=N)    # TooManyScenes, before building any, beyond N
+    base_scene(campaign, values) -> Scene  # the [scene] table alone, with values set at paths
+    scene_fields(species) -> {path: Field | None}  # every path an axis (or a fit) may name
+    scene_value(scene, path) -> SI value          # what a resolved scene holds at a path
 
 A `Campaign` holds its axes and its expanded scenes.  Each `SceneEntry` has the scene's
 id (model.config.scene.Scene.digest()), the resolved `Scene`, its coordinates along the sweep
@@ -25,6 +29,7 @@ from model.config.errors import ParameterError, suggest
 from model.config.parameters import (
     MILL_FIELDS,
     NUMERICS_FIELDS,
+    PCA_FIELDS,
     PHYSICS_FIELDS,
     SCENE_FIELDS,
     SPECIES_FIELDS,
@@ -41,6 +46,12 @@ SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
 MAX_NAME_LENGTH = 100
 
 
+#: The most scenes `validate`, `expand` and `run` expand without --yes: expansion holds every
+#: scene in memory (about 4 KB and 0.5 ms each), so a slip of the keyboard in [sweep] could
+#: otherwise take gigabytes and many minutes before a word is said.
+MAX_SCENES = 100_000
+
+
 class CampaignError(Exception):
     """Bad campaign input.  str(error) is one line: '<file>: <key path>: <problem>'."""
 
@@ -51,6 +62,16 @@ class CampaignError(Exception):
         where = f"{self.file}: {path}: " if path else f"{self.file}: "
         # TOML keys and strings may hold newlines; the message must stay one line.
         super().__init__((where + problem).replace("\r", "\\r").replace("\n", "\\n"))
+
+
+class TooManyScenes(CampaignError):
+    """A campaign that expands to more scenes than the caller allows (counted, not built)."""
+
+    def __init__(self, file, count: int, limit: int):
+        self.count = count
+        super().__init__(
+            file, None, f"expands to {count} scenes, more than {limit}; pass --yes to expand it"
+        )
 
 
 @dataclass(frozen=True)
@@ -109,15 +130,16 @@ class _AxisSpec:
 _Point = tuple[tuple[_AxisSpec, int], ...]  # one sweep point: each axis with its value index
 
 
-def load_campaign(path) -> Campaign:
+def load_campaign(path, max_scenes: int | None = None) -> Campaign:
+    """The validated campaign; TooManyScenes if it has more than `max_scenes` scenes."""
     path = Path(path)
     try:
-        return _load(path)
+        return _load(path, max_scenes)
     except ParameterError as error:
         raise CampaignError(path, error.path, error.message) from None
 
 
-def _load(path: Path) -> Campaign:
+def _load(path: Path, max_scenes: int | None) -> Campaign:
     text = _read(path)
     data = _parse_toml(text, path)
     _reject_unknown(data, TOP_KEYS, "")
@@ -135,7 +157,20 @@ def _load(path: Path) -> Campaign:
         )
         for combination in itertools.product(*(range(len(g[0].raw)) for g in groups))
     ]
-    built = [(point, _build_point(spec, point, points, settings, names)) for point in points]
+    count = len(points) * settings.replicates
+    if max_scenes is not None and count > max_scenes:
+        raise TooManyScenes(path, count, max_scenes)
+    # each scene with its id (a digest, computed once: it is most of a scene's cost here)
+    built = [
+        (
+            point,
+            [
+                (scene, scene.digest())
+                for scene in _build_point(spec, point, points, settings, names)
+            ],
+        )
+        for point in points
+    ]
     _reject_duplicates(built)
     return Campaign(
         path=path,
@@ -190,7 +225,7 @@ def _settings(raw) -> _Settings:
     _reject_unknown(table, CAMPAIGN_KEYS, "campaign")
     return _Settings(
         name=_name(table.get("name")),
-        description=_text(table.get("description", ""), "campaign.description"),
+        description=_description(table.get("description", "")),
         seed=_whole_number(table.get("seed", 0), "campaign.seed", minimum=0),
         replicates=_whole_number(table.get("replicates", 1), "campaign.replicates", minimum=1),
         common_random_numbers=_flag(
@@ -211,6 +246,13 @@ def _name(raw) -> str:
             f"at most {MAX_NAME_LENGTH} characters",
         )
     return name
+
+
+def _description(raw) -> str:
+    text = _text(raw, "campaign.description")
+    if "\x00" in text:  # netCDF attributes end at a NUL: the rest would be lost
+        raise ParameterError("campaign.description", "must not contain a NUL character")
+    return text
 
 
 def _text(raw, path: str) -> str:
@@ -262,8 +304,11 @@ def _species(spec: Mapping) -> tuple[str, ...]:
     )
 
 
-def _sweepable(species) -> dict[str, Field | None]:
-    """Every scene path an axis may name, with its field (None: effects, mill preset)."""
+def scene_fields(species) -> dict[str, Field | None]:
+    """Every scene path an axis may name, with its field (None: effects, mill preset).
+
+    The same paths address a scene's values wherever a command sets one (`masweep
+    calibrate --fit`, `masweep sensitivity --vary`, `--scene KEY=VALUE`)."""
     paths: dict[str, Field | None] = {**SCENE_FIELDS, "effects": None, "mill.preset": None}
     paths.update({f"mill.{name}": f for name, f in MILL_FIELDS.items()})
     for material in species:
@@ -276,6 +321,7 @@ def _sweepable(species) -> dict[str, Field | None]:
         )
     paths.update({f"numerics.{name}": f for name, f in NUMERICS_FIELDS.items()})
     paths.update({f"physics.{name}": f for name, f in PHYSICS_FIELDS.items()})
+    paths.update({f"pca.{name}": f for name, f in PCA_FIELDS.items()})
     return paths
 
 
@@ -292,7 +338,7 @@ def _flatten(table: Mapping, prefix: str = ""):
 def _sweep_groups(raw, species) -> list[tuple[_AxisSpec, ...]]:
     """Groups of axes in file order: a factorial axis alone, a together table's axes zipped."""
     sweep = _table(raw, "sweep")
-    paths = _sweepable(species)
+    paths = scene_fields(species)
     groups: list[tuple[_AxisSpec, ...]] = []
     for key, value in sweep.items():
         if key == TOGETHER:
@@ -396,28 +442,50 @@ def _build_point(spec: Mapping, point: _Point, points, settings: _Settings, name
     point_spec = _with_values(spec, point)
     label = _point_label(point, names, settings.name)
     try:
-        return [
-            _build(
-                point_spec,
-                seed=settings.seed,
-                replicate=replicate,
-                common_random_numbers=settings.common_random_numbers,
-                label=_replicate_label(label, replicate, settings.replicates),
-            )
-            for replicate in range(settings.replicates)
-        ]
+        scene = _build(
+            point_spec, seed=settings.seed, common_random_numbers=settings.common_random_numbers
+        )
     except ParameterError as error:
         raise _locate(error, spec, point, points, label) from None
+    # replicates differ only in their random settings, which build_scene does not check
+    return [
+        scene.with_random(
+            replicate=replicate, label=_replicate_label(label, replicate, settings.replicates)
+        )
+        for replicate in range(settings.replicates)
+    ]
 
 
 def _build(spec: Mapping, **random) -> Scene:
     return build_scene(spec, **random)
 
 
+def scene_table(campaign: Campaign) -> dict:
+    """The campaign's [scene] table as written (raw values, units as text)."""
+    return tomllib.loads(campaign.text)["scene"]
+
+
+def base_scene(campaign: Campaign, values: Mapping | None = None, label: str = "") -> Scene:
+    """The campaign's [scene] table itself, without any sweep value, with `values` (scene
+    path -> raw value) set; the campaign's seed, replicate 0.  Raises ParameterError."""
+    return build_scene(
+        with_values(scene_table(campaign), values or {}),
+        seed=campaign.seed,
+        common_random_numbers=campaign.common_random_numbers,
+        label=label or "base scene ([scene] without the sweep)",
+    )
+
+
 def _with_values(spec: Mapping, point: _Point) -> dict:
+    return with_values(spec, {axis.path: axis.raw[index] for axis, index in point})
+
+
+def with_values(spec: Mapping, values: Mapping) -> dict:
+    """A copy of a [scene] table with each raw value (as a campaign file writes it) set at
+    its scene path ("mill.impact_velocity", "powder.Cu.fracture_strain")."""
     scene = copy.deepcopy(dict(spec))
-    for axis, index in point:
-        _insert(scene, axis.path, copy.deepcopy(axis.raw[index]))
+    for path, value in values.items():
+        _insert(scene, path, copy.deepcopy(value))
     return scene
 
 
@@ -462,8 +530,8 @@ def _reject_duplicates(built) -> None:
     """Two sweep points giving one scene would run twice and clash in the store."""
     first: dict[str, _Point] = {}
     for point, scenes in built:
-        for scene in scenes:
-            if (earlier := first.setdefault(scene.digest(), point)) is not point:
+        for _, scene_id in scenes:
+            if (earlier := first.setdefault(scene_id, point)) is not point:
                 raise _duplicate_error(point, earlier)
 
 
@@ -482,11 +550,16 @@ def _duplicate_error(point: _Point, earlier: _Point) -> ParameterError:
 
 def _coordinate(scene: Scene, axis: _AxisSpec, raw):
     """The SI value the resolved scene holds at the axis path."""
-    *sections, name = axis.path.split(".")
     if axis.path == "effects":
         return "+".join(scene.effects)  # canonical (registry) order
     if axis.path == "mill.preset":
         return raw  # the scene keeps the preset's values, not its name
+    return scene_value(scene, axis.path)
+
+
+def scene_value(scene: Scene, path: str):
+    """The SI value a resolved scene holds at a field's path (not `effects`, `mill.preset`)."""
+    *sections, name = path.split(".")
     if not sections:
         return getattr(scene, name)
     if sections[0] == "powder":
@@ -504,7 +577,9 @@ def _axes(groups, names, built) -> tuple[Axis, ...]:
     values: dict[str, dict[int, object]] = {}
     for point, scenes in built:
         for axis, index in point:
-            values.setdefault(axis.path, {})[index] = _coordinate(scenes[0], axis, axis.raw[index])
+            values.setdefault(axis.path, {})[index] = _coordinate(
+                scenes[0][0], axis, axis.raw[index]
+            )
     return tuple(
         Axis(
             name=names[axis.path],
@@ -520,15 +595,16 @@ def _axes(groups, names, built) -> tuple[Axis, ...]:
 
 
 def _entries(point: _Point, scenes, names) -> list[SceneEntry]:
-    coords = {names[axis.path]: _coordinate(scenes[0], axis, axis.raw[i]) for axis, i in point}
+    first = scenes[0][0]
+    coords = {names[axis.path]: _coordinate(first, axis, axis.raw[i]) for axis, i in point}
     labels = {names[axis.path]: _label(axis.raw[i]) for axis, i in point}
     return [
         SceneEntry(
-            id=scene.digest(),
+            id=scene_id,
             scene=scene,
             coords=dict(coords),
             replicate=scene.replicate,
             labels=dict(labels),
         )
-        for scene in scenes
+        for scene, scene_id in scenes
     ]

@@ -152,6 +152,22 @@ DERIVED_MILL_FIELDS = (
     "impact_angle",
 )
 
+#: A process control agent (effect `pca`, [scene.pca]; presets in presets/agents.toml).
+AGENT_FIELDS: dict[str, Field] = {
+    "molar_mass": _positive("kg/mol", "molar mass of the agent"),
+    "footprint": _positive("m^2", "area one adsorbed molecule covers in a monolayer"),
+    "adsorbed_fraction": _fraction("share of the agent that adsorbs on the powder"),
+    "efficiency": _fraction("share of the bared metal a full film keeps from welding"),
+    "consumption": _fraction("share of the film spread over new surface that is lost", 0.0, False),
+}
+PCA_FIELDS: dict[str, Field] = {
+    "agent": Field(
+        None, "process control agent preset (model/config/presets/agents.toml)", kind=str
+    ),
+    "amount": _fraction("mass of agent over the mass of powder ('2 wt%')", 0.0, False),
+    **AGENT_FIELDS,
+}
+
 BALL_FIELDS: dict[str, Field] = {
     "density": _positive("kg/m^3", "density of the balls"),
     "hardness": _positive("Pa", "Vickers hardness of the balls"),
@@ -171,6 +187,19 @@ MATERIAL_FIELDS: dict[str, Field] = {
     ),
     "saturation_hardness": _positive("Pa", "saturation hardness of the voce law (H_s)"),
     "voce_strain": _positive("1", "characteristic strain of the voce law (eps_c)"),
+    "cold_worked_hardness": _positive(
+        "Pa", "hall_petch: hardness of the fully cold-worked coarse-grained metal (H_cw)"
+    ),
+    "cold_work_strain": _positive("1", "hall_petch: strain over which dislocations saturate"),
+    "hall_petch_coefficient": Field(
+        "Pa*m^0.5",
+        "hall_petch: k_H of H = ... + k_H d^(-1/2), d the crystallite size",
+        minimum=0.0,
+        exclusive_minimum=False,
+    ),
+    "crystallite_size": _positive("m", "initial crystallite (grain) size of the powder (d0)"),
+    "steady_crystallite_size": _positive("m", "crystallite size milling refines towards (d_ss)"),
+    "refinement_strain": _positive("1", "strain over which crystallites refine (eps_d)"),
     "fracture_strain": _positive("1", "tensile true fracture strain (Eqs. 12-13, eps_f)"),
     "fracture_toughness": _positive("Pa*m^0.5", "fracture toughness, J_Ic = K_Ic^2/E (Eq. 15)"),
     "ductile": Field(None, "ductile (flattens, Eq. 12) or brittle (Eq. 13)", kind=bool),
@@ -240,6 +269,26 @@ PHYSICS_FIELDS: dict[str, Field] = {
         "since_formation",
         "since_fracture",
     ),
+    "fragment_split": _choice(
+        "volume shares of a fracture's two fragments: 'beta' (Beta(2, 2)) or the paper's 'halves'",
+        "beta",
+        "halves",
+    ),
+    "trapping": _choice(
+        "chance that a collision traps a particle: 'uniform' or growing with its "
+        "'cross_section' (r0 + c)^2",
+        "uniform",
+        "cross_section",
+    ),
+    "min_crystallites": Field(
+        "1",
+        "fewest steady crystallites across a fragment: the particle-size floor",
+        minimum=0.0,
+        exclusive_minimum=False,
+    ),
+    "interdiffusion_thickness": _positive(
+        "m", "lamella thickness below which the layers count as alloyed (interdiffusion)"
+    ),
 }
 
 SCENE_FIELDS: dict[str, Field] = {
@@ -259,6 +308,10 @@ PHYSICS_DEFAULTS = {
     "compliance": "appendix",
     "fracture_clock": "since_formation",
     "weld_region": "particle",
+    "fragment_split": "beta",
+    "trapping": "uniform",
+    "min_crystallites": 5.0,
+    "interdiffusion_thickness": 5e-9,
 }
 
 # README, "Accuracy and cost"

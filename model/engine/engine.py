@@ -35,7 +35,7 @@ from model.engine.context import StepContext
 from model.engine.pairing import draw_m, uniform_pairs, weighted_pairs
 from model.engine.population import MULTIPLICITY, Population, mix
 from model.engine.streams import make_streams
-from model.physics.contact import centre_approach
+from model.physics.contact import centre_approach, deformed_zone_radius, trapping_weights
 from model.physics.geometry import fractured_shape, welded_shape
 from model.processes.base import Var
 from model.processes.common import radius
@@ -70,6 +70,7 @@ class Engine:
         self.processes = [cls(self) for cls in process_classes(scene.effects)]
         # Without welds or fractures the population never changes: no pairing, no rescaling.
         self.pairing = any(EFFECTS[name].changes_population for name in scene.effects)
+        self.trapping = scene.physics.trapping == "cross_section"
         for process in self.processes:
             self.counters.update({name: 0 for name in process.counter_vars(self)})
         self.impacts_per_particle = 0.0
@@ -153,20 +154,26 @@ class Engine:
         p_max = self.scene.numerics.catch_probability
         while True:
             coating = self.coating_hardness()
-            rate = self.catch_rate(coating)
+            weights = self._trapping_weights(coating) if self.trapping else None
+            # the most exposed particle's chance stays within catch_probability
+            rate = self.catch_rate(coating) * (1.0 if weights is None else weights.max())
             remaining = t_end - t
             arrive = rate * remaining <= p_max * (1.0 + ARRIVAL_TOLERANCE)
             dt, p = (remaining, rate * remaining) if arrive else (p_max / rate, p_max)
-            self._step(t, p, coating)
+            if weights is not None:  # p: the powder's chance per step, w p each particle's
+                p /= weights.max()
+            self._step(t, p, coating, weights)
             self.impacts_per_particle += p
             if arrive:
                 return
             t += dt
 
-    def _step(self, t, p, coating_hardness):
+    def _step(self, t, p, coating_hardness, weights=None):
         pop = self.pop
         n = pop.n
         draw = self.streams["impacts"].random(n)
+        # each particle's chance this step: p, or w p where trapping goes by cross section
+        chance = p if weights is None else p * weights
         if self.pairing:
             # all of multiplicity 1 (as mixtures often become): the equal-weight pairing
             weighted = MULTIPLICITY in pop and np.max(pop[MULTIPLICITY]) > 1.0
@@ -177,21 +184,29 @@ class Engine:
             # its own: it meets a piece of the leader in a collision of its own
             grouped = (multiplicity[pairs.first] > multiplicity[pairs.second]) if weighted else 0
             keys = np.where(grouped, pairs.second, pairs.key)
-            caught = draw[keys] < p
+            # a pair is trapped together, at its members' mean chance
+            together = (
+                p if weights is None else p * 0.5 * (weights[pairs.first] + weights[pairs.second])
+            )
+            caught = draw[keys] < together
             first, second, keys = pairs.first[caught], pairs.second[caught], keys[caught]
-            singles = pairs.singles[draw[pairs.singles] < p]
+            together = together[caught] if np.ndim(together) else together
+            singles = pairs.singles[draw[pairs.singles] < _at(chance, pairs.singles)]
             pieces = leaders = np.zeros(0, dtype=int)
             if weighted:
                 first, pieces, leaders = self._split_pieces(
-                    first, second, grouped[caught], pairs.leftover, draw < p
+                    first, second, grouped[caught], pairs.leftover, draw < chance
                 )
             slots = np.concatenate((first, second, singles, pieces))
             key = np.concatenate((keys, keys, singles, leaders))  # a pair shares its draws
+            if weights is not None:  # the chance each caught particle was caught at
+                chance = np.concatenate((together, together, chance[singles], chance[leaders]))
             count = len(first)
         else:
-            slots = key = np.flatnonzero(draw < p)
+            slots = key = np.flatnonzero(draw < chance)
+            chance = _at(chance, key)
             count = 0
-        ctx = StepContext(self, t, slots, count, key, draw[key] / p, coating_hardness)
+        ctx = StepContext(self, t, slots, count, key, draw[key] / chance, coating_hardness)
         self.tally["impacts"] += pop.real_total(slots)
         self.steps += 1
         self.particle_impacts += len(slots)
@@ -234,6 +249,18 @@ class Engine:
             pop[MULTIPLICITY][new] = powers[1:]
         return first, pieces, lone
 
+    def _trapping_weights(self, coating_hardness) -> np.ndarray:
+        """physics.trapping = 'cross_section': each particle's chance of being trapped
+        relative to the powder's (model.physics.contact.trapping_weights)."""
+        mill, pop = self.scene.mill, self.pop
+        alpha0 = centre_approach(
+            mill.impact_velocity, mill.ball_radius, mill.ball_density, coating_hardness
+        )
+        major = radius(pop.volume) / np.cbrt(pop["shape"])
+        # the powder each particle holds weighs its share of the catch rate
+        held = pop[MULTIPLICITY] * pop.volume if MULTIPLICITY in pop else pop.volume
+        return trapping_weights(major, held, deformed_zone_radius(alpha0, mill.ball_radius))
+
     def _size_order(self):
         """Neighbours to merge pairwise: particles sorted by main species, then volume.
 
@@ -257,19 +284,29 @@ class Engine:
 
     # --- population events ---------------------------------------------------------------
 
-    def fracture(self, ctx, positions) -> None:
-        """Forging fracture of the caught particles at `positions` into two equal fragments."""
+    def fracture(self, ctx, positions, shares=None) -> None:
+        """Forging fracture of the caught particles at `positions` into two fragments: equal
+        halves (`shares` None), or the first holding `shares` of the volume, the second the
+        rest.  The first keeps the parent's slot, the second is appended."""
         pop = self.pop
         slots = ctx.slots[positions]
         parent = pop.take(slots)
         self.tally["fractures"] += pop.real_total(slots)
-        _, shape = fractured_shape(radius(parent["volume"]), parent["shape"])
-        pop.volume[slots] = 0.5 * parent["volume"]
+        parent_radius = radius(parent["volume"])
+        _, shape = fractured_shape(parent_radius, parent["shape"], shares)
+        pop.volume[slots] = (0.5 if shares is None else shares) * parent["volume"]
         pop["shape"][slots] = shape
         ctx.fractured[positions] = True
         for process in self.processes:
-            process.split(ctx, slots, parent)
-        pop.duplicate(slots)  # the second fragment, identical to the first
+            process.split(ctx, slots, parent, shares)
+        second = pop.duplicate(slots)  # the second fragment: for halves, identical
+        if shares is None:
+            return
+        rest = 1.0 - shares
+        pop.volume[second] = rest * parent["volume"]
+        pop["shape"][second] = fractured_shape(parent_radius, parent["shape"], rest)[1]
+        for process in self.processes:
+            process.split(ctx, second, parent, rest)
 
     def weld(self, ctx, first, second, encapsulated) -> None:
         """Join the caught particles at positions `first` and `second` pairwise.
@@ -341,6 +378,9 @@ class Engine:
         for name, (var, value, source) in outputs.mill_outputs(self.scene).items():
             attrs = {"units": var.units, "long_name": var.long_name, "source": source}
             data[name] = ((), np.array(value), attrs)
+        for process in self.processes:
+            for name, (var, value) in process.scalars(self, times, out).items():
+                data[name] = ((), np.array(value), {"units": var.units, "long_name": var.long_name})
         steady = outputs.STEADY_STATE
         data["steady_state_time"] = (
             (),
@@ -371,6 +411,11 @@ def _powers_of_two(owners, amounts) -> tuple[np.ndarray, np.ndarray]:
     return np.array(owner, dtype=int), np.array(power, dtype=float)
 
 
+def _at(chance, index):
+    """The chances at `index` of an array of chances; a common chance as it is."""
+    return chance[index] if np.ndim(chance) else chance
+
+
 def _apportion(total: int, fractions) -> np.ndarray:
     """Whole numbers of simulation particles per species, proportional to `fractions`, each at least 1."""
     raw = np.asarray(fractions) * total
@@ -394,6 +439,17 @@ def species_multiplicities(real, shares: str) -> np.ndarray:
     return np.minimum(2.0 ** np.round(np.log2(real / np.min(real))), MAX_MULTIPLICITY)
 
 
+_warned = False
+
+
+def _warn_once(message: str) -> None:
+    """Warn once per process, whatever the warning filters (xarray resets them at times)."""
+    global _warned
+    if not _warned:
+        _warned = True
+        warnings.warn(message, RuntimeWarning, stacklevel=3)
+
+
 def choose_kernel(scene) -> tuple[str, str]:
     """The kernel that runs `scene`, 'compiled' or 'numpy' (numerics.kernel, and the table of
     model.engine.compiled.gate), and why: the dataset's `kernel_reason`."""
@@ -407,9 +463,7 @@ def choose_kernel(scene) -> tuple[str, str]:
         problem = f"the C kernel is unavailable: {failure()}"
         reason = problem
         if wanted == "auto":
-            warnings.warn(
-                f"masweep: using the numpy kernel ({problem})", RuntimeWarning, stacklevel=2
-            )
+            _warn_once(f"masweep: using the numpy kernel ({problem})")
     else:
         reason = f"kernel.c cannot run this scene: {problem}"
     # build_scene refuses 'compiled' for unsupported scenes; a Scene made by hand may not.

@@ -40,6 +40,7 @@ class ColdWelding(Process):
         "coating_hardness",
         "approach_factor",
         "speed_factor",
+        "pca_cover",
         "tan_theta",
         "dispersoid_fraction",
     )
@@ -65,6 +66,12 @@ class ColdWelding(Process):
             variables["weld_probability"] = Var(
                 ("time",), "1", "fraction of particle-impacts that end in an A-A weld"
             )
+            variables["weld_probability_per_collision"] = Var(
+                ("time",),
+                "1",
+                "fraction of the collisions a particle takes part in, gentle ones included, "
+                "that end in an A-A weld (weld_probability times mill.impact_share)",
+            )
         if self.aba:
             variables["encapsulation_rate"] = Var(
                 ("time",), "s-1 kg-1", "A-B-A encapsulations per second per kilogram of powder"
@@ -86,6 +93,8 @@ class ColdWelding(Process):
         rad = ctx.values["radius"][: 2 * pairs]
         major = rad / np.cbrt(pop["shape"][both])  # c = R_p f^(-1/3), Eq. 18
         exposed = pop["exposed_fraction"][both]
+        if "pca_cover" in ctx.values:  # a process control agent's film over the bared metal
+            exposed = exposed * (1.0 - ctx.values["pca_cover"])
         sigma = self._members(strength(ctx, pop["hardness"][ctx.slots], is_ductile(ctx)), pairs)
         delta = self._members(
             self.compliance_factor
@@ -210,6 +219,11 @@ class ColdWelding(Process):
             out["weld_rate"][k] = engine.tally["welds"] * per_kg_s
             out["weld_probability"][k] = (
                 2.0 * engine.tally["welds"] / impacts if impacts > 0 else 0.0
+            )
+            # only the share impact_share of collisions is energetic enough to simulate; the
+            # gentle rest trap particles too, but neither weld nor deform them
+            out["weld_probability_per_collision"][k] = (
+                out["weld_probability"][k] * engine.scene.mill.impact_share
             )
         if self.aba:
             out["encapsulation_rate"][k] = engine.tally["encapsulations"] * per_kg_s

@@ -18,7 +18,7 @@ from model.processes.common import radius
 class SurfaceExposure(Process):
     state = ("surface_area", "exposed_fraction")
     reads = ("volume", "shape", "radius")
-    writes = ("exposure_before",)
+    writes = ("exposure_before", "surface_growth")
 
     def allocate(self, engine):
         pop = engine.pop
@@ -38,6 +38,7 @@ class SurfaceExposure(Process):
         pop["exposed_fraction"][slots] = beyond_rounding(
             np.clip(1.0 - (1.0 - carried) * pop["surface_area"][slots] / area, 0.0, 1.0)
         )
+        ctx.values["surface_growth"] = area - pop["surface_area"][slots]  # new surface (pca)
         pop["surface_area"][slots] = area
 
     def merge(self, ctx, a, b, into, encapsulated):
@@ -53,11 +54,13 @@ class SurfaceExposure(Process):
             pop["exposed_fraction"][into] = 0.0
         pop["surface_area"][into] = surface_area(radius(pop.volume[into]), pop["shape"][into]).value
 
-    def split(self, ctx, slots, parent):
-        """Each fragment keeps half the parent's oxide; the crack faces are bare metal."""
+    def split(self, ctx, slots, parent, share):
+        """Each fragment keeps its share of the parent's oxide (half, for the paper's equal
+        halves); the crack faces are bare metal."""
         pop = self.engine.pop
         area = surface_area(radius(pop.volume[slots]), pop["shape"][slots]).value
-        oxide = 0.5 * (1.0 - parent["exposed_fraction"]) * parent["surface_area"]
+        kept = 0.5 if share is None else share
+        oxide = kept * (1.0 - parent["exposed_fraction"]) * parent["surface_area"]
         pop["exposed_fraction"][slots] = np.clip(1.0 - oxide / area, 0.0, 1.0)
         pop["surface_area"][slots] = area
         if self.mode == "since_formation":

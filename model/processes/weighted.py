@@ -39,12 +39,18 @@ class Sorted:
         w = weights[self.order]
         return _midpoint_quantiles(self.values, w, np.cumsum(w), quantiles)
 
-    def histogram(self, edges) -> np.ndarray:
-        """Weight in each bin [e_i, e_i+1) of ascending `edges`, values below the first edge
-        counted in the first bin and values from the last edge on in the last."""
-        below = np.searchsorted(self.values, edges[1:-1], "left")
+    def histogram(self, edges) -> tuple[np.ndarray, float, float]:
+        """Weight in each bin [e_i, e_i+1) of ascending `edges` (the last closed, as numpy's
+        histogram), and the weight below the first edge and above the last."""
+        bounds = np.concatenate(
+            (
+                np.searchsorted(self.values, edges[:-1], "left"),
+                np.searchsorted(self.values, edges[-1:], "right"),
+            )
+        )
         cumulative = np.concatenate(([0.0], self.cumulative))
-        return np.diff(cumulative[np.concatenate(([0], below, [len(self.values)]))])
+        counted = cumulative[bounds]
+        return np.diff(counted), counted[0], cumulative[-1] - counted[-1]
 
 
 def _midpoint_quantiles(values, weights, cumulative, quantiles) -> np.ndarray:

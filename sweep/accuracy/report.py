@@ -8,6 +8,7 @@ import xarray as xr
 from sweep.accuracy.figure import figure
 from sweep.accuracy.plan import COMBINATION, RESOLUTION, TOLERANCE, short_name
 from sweep.accuracy.statistics import knob_rows
+from sweep.markdown import table
 from sweep.store import write_netcdf
 
 # --- the report -----------------------------------------------------------------------------
@@ -48,15 +49,7 @@ def _resolved_cell(ds: xr.Dataset, i: int) -> str:
     return ", ".join(names) or "none"
 
 
-def _table(header: list[str], rows: list[list[str]]) -> list[str]:
-    return [
-        "| " + " | ".join(header) + " |",
-        "|" + "---|" * len(header),
-        *("| " + " | ".join(row) + " |" for row in rows),
-    ]
-
-
-def _error_table(ds: xr.Dataset) -> list[str]:
+def _errortable(ds: xr.Dataset) -> list[str]:
     header = ["knob", "value", "time min (s)", "time median (s)"]
     for q in _quantities(ds):
         header += [f"{short_name(q)} error [95 % CI]", f"{short_name(q)} bias"]
@@ -72,7 +65,7 @@ def _error_table(ds: xr.Dataset) -> list[str]:
         for j in range(ds.sizes["quantity"]):
             row += [_error_cell(ds, i, j), _bias_cell(ds, i, j)]
         rows.append([*row, _resolved_cell(ds, i)])
-    return _table(header, rows)
+    return table(header, rows)
 
 
 def _reference_lines(ds: xr.Dataset) -> list[str]:
@@ -214,7 +207,7 @@ def _crn_lines(ds: xr.Dataset) -> list[str]:
         f"numerics ({ds.attrs['scene_numerics']}), with common "
         "random numbers (every velocity sees the streams of its seed) and without.",
         "",
-        *_table(header, rows),
+        *table(header, rows),
         "",
         f"Overall ratio (RMS over the pairs): {float(ds['crn_spread_ratio_overall']):.3g}.",
     ]
@@ -239,7 +232,7 @@ def markdown(ds: xr.Dataset) -> str:
         f"n.r.: not resolvable above the noise floor (error CI below {RESOLUTION:g} floors, or "
         f"bias below {RESOLUTION:g} times its noise).",
         "",
-        *_error_table(ds),
+        *_errortable(ds),
         "",
         f"## Cheapest settings under {_percent(TOLERANCE)}",
         "",

@@ -397,12 +397,12 @@ def test_shipped_campaigns_validate(path):
 
 def test_default_campaign_sweeps_around_table_a1():
     campaign = load_campaign(CAMPAIGNS / "cu-spex.toml")
-    assert len(campaign.scenes) == 48
+    assert len(campaign.scenes) == 4 * 2 * 3 * 3
     assert {a.path: a.values for a in campaign.axes} == {
         "mill.impact_velocity": (2.0, 3.0, 3.9, 5.0),
         "mill.ball_radius": (0.0024, 0.0048),
         "mill.coating_thickness": (5e-5, 1e-4, 2e-4),
-        "powder.Cu.hardness_law": ("ludwik", "voce"),
+        "powder.Cu.hardness_law": ("hall_petch", "voce", "ludwik"),
     }
     scene = campaign.scenes[0].scene
     assert scene.effects == ("deformation", "hardening", "welding", "fracture")
@@ -432,7 +432,9 @@ def invoke(*args):
 def test_validate_prints_a_summary():
     result = invoke("validate", CAMPAIGNS / "cu-spex.toml")
     assert result.exit_code == 0
-    assert result.stdout == "cu-spex: 48 scenes, valid\n"
+    summary, cost = result.stdout.splitlines()
+    assert summary == "cu-spex: 72 scenes, valid"
+    assert cost.startswith("  estimated ") and "of computing on one core" in cost
 
 
 def test_validate_mentions_replicates(tmp_path):
@@ -441,7 +443,12 @@ def test_validate_mentions_replicates(tmp_path):
         '[sweep]\n"mill.impact_velocity" = ["2 m/s", "3 m/s"]\n',
         campaign="replicates = 2",
     )
-    assert invoke("validate", path).stdout == "test: 4 scenes (2 points x 2 replicates), valid\n"
+    summary = invoke("validate", path).stdout.splitlines()[0]
+    assert summary == "test: 4 scenes (2 points x 2 replicates), valid"
+    one_point = write(tmp_path, "", campaign="replicates = 3")
+    assert invoke("validate", one_point).stdout.startswith(
+        "test: 3 scenes (1 point x 3 replicates)"
+    )
 
 
 def test_expand_prints_one_row_per_scene():

@@ -27,11 +27,16 @@ from model.config.errors import ParameterError
 from model.config.parameters import PHYSICS_DEFAULTS
 from model.effects import EFFECTS, check_effects
 from model.engine import Engine
+from model.engine import engine as engine_module
 from model.engine.compiled import build, gate, stepper
 from model.engine.compiled.stepper import failure
 from model.engine.engine import choose_kernel
 
-FIVE = ("deformation", "hardening", "welding", "fracture", "lamellae")
+#: Every effect kernel.c implements (the gate's table); the scenes below use them all.
+KERNEL_EFFECTS = tuple(name for name, on in gate.EFFECTS.items() if on)
+FIVE = tuple(
+    e for e in ("deformation", "hardening", "welding", "fracture", "lamellae") if gate.EFFECTS[e]
+)
 RTOL = 1e-9  # rounding differences carried through a few hundred steps stay far below this
 ATOL_FRACTION = 1e-12  # for fractions in [0, 1], where 0 may come out as one rounding error
 LAWS = [law for law, on in gate.HARDNESS_LAWS.items() if on]
@@ -68,7 +73,9 @@ def effect_combinations() -> list[tuple[str, ...]]:
     """Every set of effects check_effects accepts (in air, with a dispersoid species), each
     in registry order: what a scene may name."""
     others = [name for name in EFFECTS if name != "deformation"]
-    air = types.SimpleNamespace(atmosphere="air", powder=[types.SimpleNamespace(dispersoid=True)])
+    air = types.SimpleNamespace(
+        atmosphere="air", powder=[types.SimpleNamespace(dispersoid=True)], pca=scenes.STEARIC_ACID
+    )
     valid = []
     for r in range(len(others) + 1):
         for chosen in itertools.combinations(others, r):
@@ -127,6 +134,7 @@ def mirror_scene(index: int, effects, count: int, particles: int = 64, impacts: 
         option: values[(turn // (k + 1)) % len(values)]
         for k, (option, values) in enumerate(READINGS.items())
     }
+    physics["min_crystallites"] = 0  # kernel.c has no particle-size floor yet
     mill, base_mill = MILLS[turn % len(MILLS)]
     if "impact_angle" in effects:
         mill = {**mill, **ANGLES[(turn // len(MILLS)) % len(ANGLES)]}
@@ -152,13 +160,15 @@ def mirror_scene(index: int, effects, count: int, particles: int = 64, impacts: 
     return milled(impacts / float(engine.catch_rate(engine.coating_hardness())))
 
 
-COMBINATIONS = effect_combinations()
+COMBINATIONS = [
+    effects for effects in effect_combinations() if all(gate.EFFECTS[e] for e in effects)
+]
 
 
 def test_the_combinations_are_those_the_registry_allows():
     """200 of the 2^8 subsets of the other effects with deformation: the rest lack a weld
     mechanism for reoxidation, dispersoids or lamellae."""
-    assert len(COMBINATIONS) == 2 * 2 * 2 * (1 + 3 * 2**3)  # hardening, fracture, angle
+    assert len(effect_combinations()) == 2 * 2 * 2 * (1 + 3 * 2**4)  # hardening, fracture, angle
     assert all(gate.EFFECTS[name] for effects in COMBINATIONS for name in effects)
 
 
@@ -219,19 +229,26 @@ def events(ds) -> dict:
 
 
 #: Every effect but the angle (which suppresses welding, docs/model.md 4.12).
-HEAD_ON = [name for name in EFFECTS if name != "impact_angle"]
+KERNEL_EFFECTS = tuple(name for name in EFFECTS if gate.EFFECTS[name])
+HEAD_ON = [name for name in EFFECTS if name != "impact_angle" and gate.EFFECTS[name]]
+
+
+def ready(*powder):
+    """The species with a hardness law kernel.c implements (voce for the metals)."""
+    return [p if p["material"] == "Y2O3" else {**p, "hardness_law": "voce"} for p in powder]
 
 
 def in_air(*powder, effects=HEAD_ON, time="20 min", particles=128, seed=3):
     """A scene in air in Table A1's mill, recorded every 5 min."""
     return scenes.scene(
-        *powder,
+        *ready(*powder),
         time=time,
         interval="5 min",
         effects=effects,
         particles=particles,
         seed=seed,
         atmosphere="air",
+        physics=scenes.COMPILED_READINGS,
     )
 
 
@@ -253,6 +270,7 @@ def test_a_brittle_species_alone_matches_numpy():
         effects=("deformation", "hardening", "welding", "fracture"),
         particles=256,
         seed=3,
+        physics=scenes.COMPILED_READINGS,
     )
     a, _ = assert_same_run(s)
     assert a.props["ductile"][0] == 0.0
@@ -267,7 +285,7 @@ def one_species(effects=FIVE, time="30 min", **physics):
         particles=256,
         seed=3,
         mill={"preset": "spex-8000"},
-        physics=physics,
+        physics={**scenes.COMPILED_READINGS, **physics},
     )
 
 
@@ -281,12 +299,13 @@ def test_both_ways_of_rescaling_the_population_match_numpy():
     growing, _ = assert_same_run(one_species(("deformation", "hardening", "fracture"), "2 h"))
     assert growing.pop.weight > start  # merged: weight doubled
     two = scenes.scene(
-        *scenes.NI_Y2O3,
+        *ready(*scenes.NI_Y2O3),
         time="2 h",
         interval="30 min",
         effects=("deformation", "hardening", "fracture"),
         particles=256,
         seed=3,
+        physics=scenes.COMPILED_READINGS,
     )
     merged, _ = assert_same_run(two)  # per species, the most crowded first, by multiplicity
     start = Engine(two).pop
@@ -307,6 +326,7 @@ def test_a_spread_of_impact_speeds_matches_numpy(mill, base_mill):
     draws matter: the same scene at the mean speed throughout ends elsewhere."""
     base = scenes.TABLE_A1_MILL if base_mill is None else base_mill
     physics = {"weld_region": "plastic_zone"} if base_mill is None else {}
+    physics = {**scenes.COMPILED_READINGS, **physics}
 
     def scene(**changes):
         return scenes.scene(
@@ -331,7 +351,7 @@ def test_a_spread_of_impact_speeds_matches_numpy(mill, base_mill):
 
 def test_the_generic_bit_generator_path_matches_the_inline_pcg64():
     """Any bit generator other than PCG64 goes through numpy's function pointers."""
-    s = mirror_scene(7, tuple(EFFECTS), 3)
+    s = mirror_scene(7, KERNEL_EFFECTS, 3)
     engine = Engine(s.with_numerics(kernel="compiled"))
     engine.stepper.params.pcg64 = 0
     generic = engine.run()
@@ -340,7 +360,7 @@ def test_the_generic_bit_generator_path_matches_the_inline_pcg64():
 
 def test_same_scene_and_seed_give_identical_output_in_concurrent_threads():
     """The kernel keeps no global state and releases the GIL: threads cannot interfere."""
-    s = mirror_scene(11, tuple(EFFECTS), 2).with_numerics(kernel="compiled")
+    s = mirror_scene(11, KERNEL_EFFECTS, 2).with_numerics(kernel="compiled")
     alone = Engine(s).run()
     with concurrent.futures.ThreadPoolExecutor(2) as pool:
         together = list(pool.map(lambda _: Engine(s).run(), range(4)))
@@ -377,7 +397,13 @@ def test_one_species_has_no_composition_for_the_kernel():
 
 
 def test_auto_chooses_the_compiled_kernel_for_every_shipped_kind_of_scene():
-    two_species = scenes.scene(*scenes.CU_NB, time="5 min", interval="5 min", seed=0)
+    two_species = scenes.scene(
+        *ready(*scenes.CU_NB),
+        time="5 min",
+        interval="5 min",
+        seed=0,
+        physics=scenes.COMPILED_READINGS,
+    )
     assert Engine(two_species).run().attrs["kernel"] == "compiled"
     assert Engine(one_species(time="5 min")).run().attrs["kernel"] == "compiled"
 
@@ -398,6 +424,7 @@ def test_without_a_compiler_auto_warns_and_uses_numpy(monkeypatch):
     monkeypatch.setattr(stepper, "_library", None)
     monkeypatch.setattr(stepper, "_failure", None)
     monkeypatch.setattr(build, "compiler", lambda: None)
+    monkeypatch.setattr(engine_module, "_warned", False)  # it warns once per process
     s = one_species()
     with pytest.warns(RuntimeWarning, match="no C compiler"):
         assert choose_kernel(s) == ("numpy", "the C kernel is unavailable: " + failure())

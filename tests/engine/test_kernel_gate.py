@@ -23,6 +23,7 @@ from model.config.parameters import (
     SPECIES_FIELDS,
     Field,
 )
+from model.config.scene import DEFAULT_EFFECTS
 from model.effects import EFFECTS
 from model.engine import Engine
 from model.engine.compiled import build, gate, stepper
@@ -75,7 +76,17 @@ def test_the_gate_lists_nothing_the_model_does_not_know():
 
 def test_a_setting_kernel_c_does_not_take_belongs_to_an_effect_it_does_not_implement():
     for setting, taken in gate.SETTINGS.items():
-        assert taken is True or gate.EFFECTS[taken] is False, setting
+        assert taken is True or callable(taken) or gate.EFFECTS[taken] is False, setting
+
+
+def test_a_setting_kernel_c_takes_only_at_some_values_sends_the_others_to_numpy():
+    def cu(effects=DEFAULT_EFFECTS, **physics):
+        halves = {"fragment_split": "halves", **physics}
+        return scenes.scene(scenes.CU_VOCE, time="2 min", effects=effects, physics=halves)
+
+    assert gate.unsupported(cu()) == "it does not take physics.min_crystallites = 5.0"
+    assert gate.unsupported(cu(min_crystallites=0)) is None
+    assert gate.unsupported(cu(["deformation", "welding"])) is None  # the floor stops fractures
 
 
 # --- something new: a gap, and run on numpy until the table says otherwise ------------------
@@ -110,7 +121,11 @@ def test_a_new_reading_is_a_gap_and_runs_on_numpy(monkeypatch):
     wider = dataclasses.replace(field, choices=(*field.choices, "never_covered"))
     monkeypatch.setitem(PHYSICS_FIELDS, "exposure", wider)
     assert gaps() == ["physics.exposure = 'never_covered'"]
-    scene = scenes.scene(time="2 min", physics={"exposure": "never_covered"})
+    scene = scenes.scene(
+        scenes.CU_VOCE,
+        time="2 min",
+        physics={**scenes.COMPILED_READINGS, "exposure": "never_covered"},
+    )
     engine, ds = run_without_warnings(scene)
     assert ds.attrs["kernel"] == "numpy"
     assert "physics.exposure = 'never_covered'" in ds.attrs["kernel_reason"]
@@ -120,7 +135,8 @@ def test_a_new_number_of_the_physics_is_a_gap_and_runs_on_numpy(monkeypatch):
     monkeypatch.setitem(PHYSICS_FIELDS, "new_constant", Field("1", "test only", minimum=0.0))
     monkeypatch.setitem(PHYSICS_DEFAULTS, "new_constant", 1.0)
     assert gaps() == ["physics.new_constant"]
-    _, ds = run_without_warnings(scenes.scene(time="2 min"))
+    scene = scenes.scene(scenes.CU_VOCE, time="2 min", physics=scenes.COMPILED_READINGS)
+    _, ds = run_without_warnings(scene)
     assert ds.attrs["kernel_reason"] == (
         "kernel.c cannot run this scene: it does not know physics.new_constant"
     )
@@ -130,8 +146,9 @@ FIVE = ["deformation", "hardening", "welding", "fracture", "lamellae"]
 
 
 def _with_requirements(effect: str) -> list[str]:
-    """`effect` with what it requires (lamellae, reoxidation, dispersoids: a weld mechanism)."""
-    needs = ["welding"] if effect in ("lamellae", "reoxidation", "dispersoids") else []
+    """`effect` with what it requires (lamellae, reoxidation, pca, dispersoids: a weld
+    mechanism)."""
+    needs = ["welding"] if effect in ("lamellae", "reoxidation", "pca", "dispersoids") else []
     return list(dict.fromkeys(["deformation", *needs, effect]))
 
 
@@ -155,7 +172,8 @@ def test_an_effect_kernel_c_lacks_runs_on_numpy_with_the_reason(name, monkeypatc
 
 def test_a_law_kernel_c_lacks_runs_on_numpy_with_the_reason(monkeypatch):
     monkeypatch.setitem(gate.HARDNESS_LAWS, "voce", False)
-    scene = scenes.scene(*scenes.CU_NB, time="2 min")  # Nb is voce, Cu ludwik
+    cu, nb = (dict(s, hardness_law="voce") for s in scenes.CU_NB)
+    scene = scenes.scene(cu, nb, time="2 min")
     assert choose_kernel(scene)[1] == (
         "kernel.c cannot run this scene: it does not implement hardness law 'voce'"
     )
@@ -164,15 +182,21 @@ def test_a_law_kernel_c_lacks_runs_on_numpy_with_the_reason(monkeypatch):
 def test_any_number_of_species_runs_compiled():
     three = (species("Cu", "25 um", 0.6), species("Nb", "20 um", 0.3), species("Y2O3", "5 um", 0.1))
     for powder in (scenes.CU_NB, scenes.NI_Y2O3, three):
-        assert choose_kernel(scenes.scene(*powder, time="2 min"))[0] == "compiled"
+        voce = [{**s, "hardness_law": "voce"} if s["material"] != "Y2O3" else s for s in powder]
+        scene = scenes.scene(*voce, time="2 min", physics=scenes.COMPILED_READINGS)
+        assert choose_kernel(scene)[0] == "compiled"
+
+
+#: Every effect kernel.c implements (the gate's table).
+KERNEL_EFFECTS = [name for name, on in gate.EFFECTS.items() if on]
 
 
 #: (effects, hardness law, physics) for each entry the table marks implemented.
 IMPLEMENTED = (
     [(_with_requirements(name), "voce", {}) for name, on in gate.EFFECTS.items() if on]
-    + [(FIVE, law, {}) for law, on in gate.HARDNESS_LAWS.items() if on]
+    + [(KERNEL_EFFECTS, law, {}) for law, on in gate.HARDNESS_LAWS.items() if on]
     + [
-        (FIVE, "voce", {name: value})
+        (KERNEL_EFFECTS, "voce", {name: value})
         for name, values in gate.READINGS.items()
         for value, on in values.items()
         if on
@@ -186,7 +210,7 @@ def test_what_the_table_marks_implemented_runs_compiled(effects, law, physics):
         species("Y2O3" if "dispersoids" in effects else "Cu", "25 um", hardness_law=law),
         time="2 min",
         effects=effects,
-        physics=physics,
+        physics={**scenes.COMPILED_READINGS, **physics},
         atmosphere="air" if "reoxidation" in effects else "argon",
     )
     assert choose_kernel(scene) == (
@@ -198,7 +222,10 @@ def test_what_the_table_marks_implemented_runs_compiled(effects, law, physics):
 def test_a_setting_of_an_effect_kernel_c_lacks_does_not_stop_it():
     # friction and the impact angle matter only with impact_angle, which is off here
     scene = scenes.scene(
-        time="2 min", mill={"friction_coefficient": "0.1", "impact_angle": "1 deg"}
+        scenes.CU_VOCE,
+        time="2 min",
+        mill={"friction_coefficient": "0.1", "impact_angle": "1 deg"},
+        physics=scenes.COMPILED_READINGS,
     )
     assert gate.unsupported(scene) is None
 
@@ -235,11 +262,14 @@ def test_the_shared_constants_are_the_python_values_and_codes():
 def test_the_shared_constants_are_part_of_the_build_and_its_cache_key(monkeypatch):
     assert set(gate.kernel_definitions()) <= set(build.COMPILE_FLAGS)
     key = build._key("cc")
-    monkeypatch.setattr(build, "COMPILE_FLAGS", (*build.COMPILE_FLAGS[:-1], "-DN_COUNTERS=7"))
+    monkeypatch.setattr(build, "COMPILE_FLAGS", (*build.COMPILE_FLAGS[:-1], "-DN_COUNTERS=99"))
     assert build._key("cc") != key
 
 
 def test_the_kernel_raises_the_counters_of_the_processes_it_implements():
-    implemented = [name for name, on in gate.EFFECTS.items() if on]
-    scene = scenes.scene(*scenes.NI_Y2O3, time="2 min", effects=implemented, atmosphere="air")
-    assert set(gate.COUNTERS) == set(Engine(scene).counters)
+    scene = scenes.scene(*scenes.NI_Y2O3, time="2 min", effects=KERNEL_EFFECTS, atmosphere="air")
+    engine = Engine(scene)
+    # all but the particle-size floor's, which stops fractures only in scenes kernel.c
+    # does not run (physics.min_crystallites above 0)
+    assert set(engine.counters) - set(gate.COUNTERS) == {"validity_particle_size_floor"}
+    assert set(gate.COUNTERS) <= set(engine.counters)

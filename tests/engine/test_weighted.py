@@ -34,16 +34,18 @@ def test_tied_values_give_the_same_quantiles_in_any_order():
     assert reference[0] == pytest.approx(1.6)
 
 
-def test_the_histogram_is_numpys_of_the_values_clipped_into_the_bins():
+def test_the_histogram_is_numpys_with_the_weight_outside_the_bins_apart():
     rng = np.random.default_rng(1)
     edges = np.logspace(-8, -2, 61)
     values = 10.0 ** rng.uniform(-9, -1, 5000)  # a tenth below the bins and a tenth above
-    values[:50] = edges[rng.integers(0, 61, 50)]  # values on edges: [e_i, e_i+1)
+    values[:50] = edges[rng.integers(0, 61, 50)]  # values on edges: [e_i, e_i+1), last closed
     weights = rng.uniform(0.1, 2.0, 5000)
-    clipped = np.clip(values, edges[0], edges[-1] * (1 - 1e-12))
-    expected, _ = np.histogram(clipped, bins=edges, weights=weights)
-    np.testing.assert_allclose(Sorted(values, weights).histogram(edges), expected, rtol=1e-12)
-    assert Sorted(values, weights).histogram(edges).sum() == pytest.approx(weights.sum())
+    expected, _ = np.histogram(values, bins=edges, weights=weights)
+    histogram, below, above = Sorted(values, weights).histogram(edges)
+    np.testing.assert_allclose(histogram, expected, rtol=1e-12)
+    assert below == pytest.approx(np.sum(weights[values < edges[0]]), rel=1e-12)
+    assert above == pytest.approx(np.sum(weights[values > edges[-1]]), rel=1e-12)
+    assert histogram.sum() + below + above == pytest.approx(weights.sum(), rel=1e-12)
 
 
 def test_weighted_mean_stays_within_the_values():
