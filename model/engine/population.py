@@ -218,6 +218,12 @@ class Population:
             return self.weight * float(np.sum(self[MULTIPLICITY][slots]))
         return self.weight * len(slots)
 
+    def real_sum(self, values, slots=slice(None)) -> float:
+        """Sum over the real particles of `values`, one per simulation particle at `slots`."""
+        if MULTIPLICITY in self._arrays:
+            values = self[MULTIPLICITY][slots] * values
+        return self.weight * float(np.sum(values))
+
     def real_count(self) -> float:
         """Real particles in all."""
         if MULTIPLICITY in self._arrays:

@@ -123,6 +123,11 @@ def forging_fracture(log_q, critical_strain, strain) -> Clamped:
     return Clamped(~below_limit & (np.asarray(strain, dtype=float) >= threshold), below_limit)
 
 
+#: The least share of a fragment: Beta(2, 2) draws are kept within [1e-6, 1 - 1e-6], so that
+#: rounding never makes a fragment of no volume.
+SMALLEST_SHARE = 1e-6
+
+
 def fragment_share(probability):
     """The share u of a fractured particle's volume in its first fragment, u ~ Beta(2, 2).
 

@@ -3,6 +3,7 @@
 import numpy as np
 
 from model.physics.fracture import (
+    SMALLEST_SHARE,
     brittle_critical_strain,
     comminution_parameter,
     critical_j_integral,
@@ -96,7 +97,11 @@ class ForgingFracture(Process):
         engine.count("validity_below_comminution_limit", decision.clamped)
         shares = None
         if self.stream is not None:  # every particle one draw a step, its fracture or not
-            shares = np.clip(fragment_share(self.stream.random(pop.n)[slots]), 1e-6, 1 - 1e-6)
+            shares = np.clip(
+                fragment_share(self.stream.random(pop.n)[slots]),
+                SMALLEST_SHARE,
+                1 - SMALLEST_SHARE,
+            )
         # No fragment smaller than a few of the metal's steady crystallites (docs/model.md 6.2).
         smaller = 0.5 if shares is None else np.minimum(shares, 1.0 - shares)
         floor = self.floor_crystallites * ctx.mix("steady_crystallite_size")

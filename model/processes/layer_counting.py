@@ -7,6 +7,8 @@ from model.processes.base import Counter, Process, Var
 from model.processes.common import radius
 from model.processes.weighted import weighted_mean
 
+#: A particle whose largest species share is below this is a composite (to rounding).
+PURE_SHARE = 1.0 - 1e-12
 #: Share of the powder alloyed at which a scene's `alloying_time` is read.
 ALLOYED_HALF = 0.5
 
@@ -70,7 +72,7 @@ class LayerCounting(Process):
         self.engine.count("validity_lamellae_interdiffused", reached)
         pop["layers"][slots] = np.minimum(pop["layers"][slots], most)
         if "composition" in pop:
-            composite = np.max(pop["composition"][slots], axis=1) < 1.0 - 1e-12
+            composite = np.max(pop["composition"][slots], axis=1) < PURE_SHARE
             pop["alloyed"][slots] = np.where(reached & composite, 1.0, pop["alloyed"][slots])
 
     def record(self, engine, out, k):

@@ -47,15 +47,15 @@ class ProcessControlAgent(Process):
 
     def _coverage(self) -> float:
         pop = self.engine.pop
-        surface = pop.weight * float(np.sum(pop["surface_area"]))
+        surface = pop.real_sum(pop["surface_area"])
         return min(1.0, self.film / surface) if surface > 0 else 1.0
 
     def impact(self, ctx):
-        pop = self.engine.pop
         self.cover = self._coverage()
         ctx.values["pca_cover"] = self.efficiency * self.cover
         self.engine.count("validity_pca_spread_thin", np.full(len(ctx.slots), self.cover < 1.0))
-        grown = pop.weight * float(np.sum(np.maximum(ctx.values["surface_growth"], 0.0)))
+        pop = self.engine.pop  # the real particles' new surface
+        grown = pop.real_sum(np.maximum(ctx.values["surface_growth"], 0.0), ctx.slots)
         self.film = max(0.0, self.film - self.consumption * self.cover * grown)
 
     def record(self, engine, out, k):

@@ -112,6 +112,16 @@ ANGLES = (
 #: How species share the particles: their own weights (multiplicities: pieces of heavier
 #: particles meet lighter ones) or one common weight.
 SHARES = ("equal", "number")
+#: Process control agents where `pca` is on, taken in turn: a film that covers the powder,
+#: and a thin one of a weaker agent that covers only part of it.
+AGENTS = (
+    {"agent": "stearic-acid", "amount": "1 wt%"},
+    {"agent": "methanol", "amount": "0.01 wt%"},
+)
+#: The particle-size floor: off, and a floor of many steady crystallites that stops fractures.
+FLOORS = (0.0, 1000.0)
+#: The lamellae's interdiffusion floor: the default, and one thick enough to reach in minutes.
+INTERDIFFUSION = ("5 nm", "2 um")
 #: The choices of [scene.physics] the kernel implements.
 READINGS = {
     option: [v for v, on in values.items() if on] for option, values in gate.READINGS.items()
@@ -134,7 +144,8 @@ def mirror_scene(index: int, effects, count: int, particles: int = 64, impacts: 
         option: values[(turn // (k + 1)) % len(values)]
         for k, (option, values) in enumerate(READINGS.items())
     }
-    physics["min_crystallites"] = 0  # kernel.c has no particle-size floor yet
+    physics["min_crystallites"] = FLOORS[(turn // 5) % len(FLOORS)]
+    physics["interdiffusion_thickness"] = INTERDIFFUSION[(turn // 2) % len(INTERDIFFUSION)]
     mill, base_mill = MILLS[turn % len(MILLS)]
     if "impact_angle" in effects:
         mill = {**mill, **ANGLES[(turn // len(MILLS)) % len(ANGLES)]}
@@ -154,6 +165,7 @@ def mirror_scene(index: int, effects, count: int, particles: int = 64, impacts: 
             base_mill=base_mill,
             physics=physics,
             numerics={"species_shares": shares},
+            pca=AGENTS[(turn // 3) % len(AGENTS)] if "pca" in effects else None,
         )
 
     engine = Engine(milled(1.0))

@@ -23,7 +23,6 @@ from model.config.parameters import (
     SPECIES_FIELDS,
     Field,
 )
-from model.config.scene import DEFAULT_EFFECTS
 from model.effects import EFFECTS
 from model.engine import Engine
 from model.engine.compiled import build, gate, stepper
@@ -76,17 +75,7 @@ def test_the_gate_lists_nothing_the_model_does_not_know():
 
 def test_a_setting_kernel_c_does_not_take_belongs_to_an_effect_it_does_not_implement():
     for setting, taken in gate.SETTINGS.items():
-        assert taken is True or callable(taken) or gate.EFFECTS[taken] is False, setting
-
-
-def test_a_setting_kernel_c_takes_only_at_some_values_sends_the_others_to_numpy():
-    def cu(effects=DEFAULT_EFFECTS, **physics):
-        halves = {"fragment_split": "halves", **physics}
-        return scenes.scene(scenes.CU_VOCE, time="2 min", effects=effects, physics=halves)
-
-    assert gate.unsupported(cu()) == "it does not take physics.min_crystallites = 5.0"
-    assert gate.unsupported(cu(min_crystallites=0)) is None
-    assert gate.unsupported(cu(["deformation", "welding"])) is None  # the floor stops fractures
+        assert taken is True or gate.EFFECTS[taken] is False, setting
 
 
 # --- something new: a gap, and run on numpy until the table says otherwise ------------------
@@ -268,8 +257,4 @@ def test_the_shared_constants_are_part_of_the_build_and_its_cache_key(monkeypatc
 
 def test_the_kernel_raises_the_counters_of_the_processes_it_implements():
     scene = scenes.scene(*scenes.NI_Y2O3, time="2 min", effects=KERNEL_EFFECTS, atmosphere="air")
-    engine = Engine(scene)
-    # all but the particle-size floor's, which stops fractures only in scenes kernel.c
-    # does not run (physics.min_crystallites above 0)
-    assert set(engine.counters) - set(gate.COUNTERS) == {"validity_particle_size_floor"}
-    assert set(gate.COUNTERS) <= set(engine.counters)
+    assert set(gate.COUNTERS) == set(Engine(scene).counters)

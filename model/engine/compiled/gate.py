@@ -19,9 +19,11 @@ the -D flags build.py compiles it with.
 """
 
 from model.physics.collision import TANGENT_FLOOR
+from model.physics.fracture import SMALLEST_SHARE
 from model.physics.geometry import SHAPE_FACTOR_FLOOR, SPHERE_SERIES_BELOW
 from model.physics.hardening import VOCE_DECAY_LIMIT
 from model.physics.welding import EXPOSED_ROUNDING
+from model.processes.layer_counting import PURE_SHARE
 
 #: Effects: True where kernel.c implements them (for any number of species).
 EFFECTS = {
@@ -29,17 +31,17 @@ EFFECTS = {
     "hardening": True,
     "welding": True,
     "fracture": True,
-    "lamellae": False,  # kernel.c counts layers but not their interdiffusion floor
+    "lamellae": True,
     "encapsulation": True,
     "reoxidation": True,
     "dispersoids": True,
     "impact_angle": True,
-    "pca": False,
+    "pca": True,
 }
 
 #: Hardness laws (model.physics.hardening.HARDNESS_LAWS): True where kernel.c implements
 #: them; kernel.c's LAW_<NAME> codes follow this order.
-HARDNESS_LAWS = {"ludwik": True, "voce": True, "constant": True, "hall_petch": False}
+HARDNESS_LAWS = {"ludwik": True, "voce": True, "constant": True, "hall_petch": True}
 
 #: The choices of [scene.physics], each value True where kernel.c implements it.  Its
 #: EXPOSURE_<VALUE> codes follow the order of `exposure`.
@@ -49,14 +51,14 @@ READINGS = {
     "compliance": {"appendix": True, "printed": True},
     "weld_region": {"plastic_zone": True, "particle": True},
     "fracture_clock": {"since_formation": True, "since_fracture": True},
-    "fragment_split": {"beta": False, "halves": True},
+    "fragment_split": {"beta": True, "halves": True},
     "trapping": {"uniform": True, "cross_section": False},
 }
 
 #: Every other setting of a scene, as group.field: True where the compiled path takes its
 #: value (a field of kernel.c's Params, or set up in Python as for numpy); otherwise the one
 #: effect that reads it, an effect kernel.c does not implement, so that the setting cannot
-#: matter to a scene kernel.c runs; or a test of the scene, true where kernel.c can run it.
+#: matter to a scene kernel.c runs.
 SETTINGS = {
     **{
         f"mill.{name}": True
@@ -130,11 +132,8 @@ SETTINGS = {
     "physics.dynamic_strain_rate_limit": True,
     "physics.encapsulation_hardness_ratio": True,
     "physics.oxide_coverage_time": True,
-    "physics.interdiffusion_thickness": "lamellae",
-    # kernel.c has no particle-size floor: it runs a scene only where the floor cannot act
-    "physics.min_crystallites": lambda scene: (
-        scene.physics.min_crystallites == 0 or not scene.has("fracture")
-    ),
+    "physics.interdiffusion_thickness": True,
+    "physics.min_crystallites": True,
     "numerics.particles": True,
     "numerics.catch_probability": True,
     "numerics.kernel": True,
@@ -154,6 +153,9 @@ COUNTERS = {
     "validity_oxide_coverage_saturated": "C_OXIDE_SATURATED",
     "validity_oxide_exceeds_exposure": "C_OXIDE_EXCEEDS",
     "validity_weld_blocked_by_dispersoids": "C_BLOCKED",
+    "validity_particle_size_floor": "C_SIZE_FLOOR",
+    "validity_lamellae_interdiffused": "C_INTERDIFFUSED",
+    "validity_pca_spread_thin": "C_PCA_THIN",
 }
 
 #: Where a Python step ends on an output time (Engine._advance) and kernel.c's does too.
@@ -179,10 +181,7 @@ def unsupported(scene) -> str | None:
             taken = SETTINGS.get(f"{group}.{name}")
             if taken is None:
                 return f"it does not know {group}.{name}"
-            if callable(taken):
-                if not taken(scene):
-                    return f"it does not take {group}.{name} = {values[name]!r}"
-            elif taken is not True and scene.has(taken):
+            if taken is not True and scene.has(taken):
                 return f"it does not take {group}.{name}"
     return None
 
@@ -199,6 +198,8 @@ def kernel_definitions() -> tuple[str, ...]:
         "SPHERE_SERIES_BELOW": SPHERE_SERIES_BELOW,
         "VOCE_DECAY_LIMIT": VOCE_DECAY_LIMIT,
         "TANGENT_FLOOR": TANGENT_FLOOR,
+        "SMALLEST_SHARE": SMALLEST_SHARE,
+        "PURE_SHARE": PURE_SHARE,
         "EXPOSED_ROUNDING": EXPOSED_ROUNDING,
         "ARRIVAL_TOLERANCE": ARRIVAL_TOLERANCE,
         **{f"LAW_{law.upper()}": code(HARDNESS_LAWS, law) for law in HARDNESS_LAWS},

@@ -28,7 +28,8 @@
 /* Constants shared with Python, defined by build.py from gate.kernel_definitions():
  * SHAPE_FACTOR_FLOOR, SPHERE_SERIES_BELOW (model.physics.geometry), VOCE_DECAY_LIMIT
  * (model.physics.hardening), TANGENT_FLOOR (model.physics.collision), EXPOSED_ROUNDING
- * (model.physics.welding), ARRIVAL_TOLERANCE,
+ * (model.physics.welding), SMALLEST_SHARE (model.physics.fracture), PURE_SHARE
+ * (model.processes.layer_counting), ARRIVAL_TOLERANCE,
  * the codes LAW_<NAME> and EXPOSURE_<MODE>, and the validity counters' indices C_* and
  * their number N_COUNTERS (gate.COUNTERS). */
 #ifndef N_COUNTERS
@@ -145,6 +146,8 @@ typedef struct {
     double ductile, hardness, strength_coefficient, hardening_exponent;
     double saturation_hardness, voce_strain, tensile_strength, elastic_modulus, poisson_ratio;
     double critical_j, critical_strain, dispersoid; /* ForgingFracture.derives; 0/1 */
+    double cold_worked_hardness, cold_work_strain, hall_petch_coefficient; /* hall_petch */
+    double crystallite_size, steady_crystallite_size, refinement_strain;
     double delta;                                   /* ColdWelding's compliance of the species */
     double log_crack_prefactor, crack_exponent;     /* ln J + m ln K - ln pi - ln(m)/2, m = 1/n */
 } Species;
@@ -154,6 +157,8 @@ typedef struct {
     int64_t hardening, exposure_on, welding, encapsulation, fracture, reoxidation;
     int64_t dispersoids, impact_angle, lamellae, pairing, pcg64;
     int64_t exposure, clock_since_formation, strength_flow, weld_zone, isotropic;
+    int64_t fragment_beta; /* physics.fragment_split = "beta" (else the paper's halves) */
+    int64_t pca;           /* effect pca: a process control agent's film */
     int64_t target;
     int64_t speed_atom_count;  /* 0: every impact at the mean speed */
     const double *speed_atoms; /* speeds/mean of caught particles, equally likely (speeds.py) */
@@ -163,15 +168,19 @@ typedef struct {
     double collision_frequency, powder_charge, packing_fraction, mean_density;
     double max_strain, rate_limit, matching, compliance_factor, encapsulation_ratio;
     double oxide_coverage_time, fixed_angle, friction, compliance_ratio;
+    double min_crystallites;         /* physics.min_crystallites: the particle-size floor */
+    double interdiffusion_thickness; /* physics.interdiffusion_thickness: the lamellae's floor */
+    double pca_efficiency, pca_consumption; /* [scene.pca] */
 } Params;
 
 /* The population's arrays (capacity `capacity`; NULL where the effect is off). */
 typedef struct {
     double *volume, *shape, *hardness, *composition, *species_strain;
-    double *surface_area, *exposed, *last_impact, *formation_strain, *layers;
+    double *surface_area, *exposed, *last_impact, *formation_strain, *layers, *alloyed;
     double *multiplicity; /* powers of two, the lightest 1; NULL: one common weight */
     int64_t n, capacity;
     double weight, merged_away;
+    double pca_film; /* ProcessControlAgent.film (m^2), carried from call to call */
 } Pop;
 
 typedef struct {
@@ -182,7 +191,7 @@ typedef struct {
 
 /* The random streams of model.engine.streams (NULL where unused). */
 typedef struct {
-    bitgen_t *impacts, *pairing, *angles, *speeds;
+    bitgen_t *impacts, *pairing, *angles, *speeds, *fragments;
 } Streams;
 
 enum { OK = 0, ERR_MEMORY = -1, ERR_CAPACITY = -2, ERR_EMPTY = -3, NOTHING_TO_MERGE = 1 };
@@ -194,7 +203,7 @@ void masweep_struct_sizes(int64_t *sizes)
     sizes[3] = sizeof(Species), sizes[4] = sizeof(Streams);
 }
 
-#define N_ARRAYS 11
+#define N_ARRAYS 12
 
 /* The population's arrays that are in use, volume first (the one extensive array), each
  * with its values per particle. */
@@ -209,7 +218,8 @@ typedef struct {
 typedef struct {
     double *ductile; /* 1 where mostly ductile (common.is_ductile), else 0 */
     double *tensile, *delta, *critical, *prefactor, *power, *dispersoid;
-    double *tmp; /* scratch of mix_properties */
+    double *steady; /* steady crystallite size (ForgingFracture's particle-size floor) */
+    double *tmp;    /* scratch of mix_properties */
 } Mixed;
 
 /* Scratch arrays, one per role, each `capacity` long (`capacity * species` for the
@@ -277,7 +287,14 @@ static inline double hardness_law(const Species *s, double media_hardness, doubl
     else if (s->law == LAW_VOCE)
         raw = s->saturation_hardness - (s->saturation_hardness - s->hardness) *
                                            exp(-fmin(strain / s->voce_strain, VOCE_DECAY_LIMIT));
-    else
+    else if (s->law == LAW_HALL_PETCH) { /* hall_petch_hardness, refined_crystallite_size */
+        double stored = exp(-fmin(strain / s->cold_work_strain, VOCE_DECAY_LIMIT));
+        double decay = exp(-fmin(strain / s->refinement_strain, VOCE_DECAY_LIMIT));
+        double steady = 1.0 / s->steady_crystallite_size;
+        double size = 1.0 / (steady - (steady - 1.0 / s->crystallite_size) * decay);
+        raw = s->cold_worked_hardness - (s->cold_worked_hardness - s->hardness) * stored +
+              s->hall_petch_coefficient * (1.0 / sqrt(size) - 1.0 / sqrt(s->crystallite_size));
+    } else
         raw = s->hardness;
     return fmin(raw, media_hardness);
 }
@@ -296,8 +313,8 @@ static Arrays arrays_of(const Params *P, const Pop *pop)
     double *all[N_ARRAYS] = {pop->volume,         pop->shape,          pop->hardness,
                              pop->composition,    pop->species_strain, pop->surface_area,
                              pop->exposed,        pop->last_impact,    pop->formation_strain,
-                             pop->layers,         pop->multiplicity};
-    int64_t widths[N_ARRAYS] = {1, 1, 1, P->species, P->species, 1, 1, 1, 1, 1, 1};
+                             pop->layers,         pop->alloyed,        pop->multiplicity};
+    int64_t widths[N_ARRAYS] = {1, 1, 1, P->species, P->species, 1, 1, 1, 1, 1, 1, 1};
     Arrays arrays = {{0}, {0}, 0};
     for (int i = 0; i < N_ARRAYS; i++)
         if (all[i]) {
@@ -594,6 +611,7 @@ HOT mix_properties(const Params *P, int64_t caught, const double *restrict comp,
         const double ductile = of[0].ductile >= 0.5;
         for (int64_t k = 0; k < caught; k++) m.ductile[k] = ductile;
         for (int64_t k = 0; P->fracture && k < caught; k++) {
+            m.steady[k] = of[0].steady_crystallite_size;
             m.critical[k] = of[0].critical_strain;
             m.prefactor[k] = of[0].log_crack_prefactor;
             m.power[k] = of[0].crack_exponent + 1.0;
@@ -628,11 +646,13 @@ HOT mix_properties(const Params *P, int64_t caught, const double *restrict comp,
     }
     if (!P->fracture) return;
     double *j = m.prefactor, *coefficient = m.power, *exponent = m.critical, *critical = m.tmp;
-    for (int64_t k = 0; k < caught; k++) j[k] = coefficient[k] = exponent[k] = critical[k] = 0.0;
+    for (int64_t k = 0; k < caught; k++)
+        j[k] = coefficient[k] = exponent[k] = critical[k] = m.steady[k] = 0.0;
     for (int64_t s = 0; s < S; s++) {
         const Species one = of[s];
         for (int64_t k = 0; k < caught; k++) {
             const double c = comp[k * S + s];
+            m.steady[k] += c * one.steady_crystallite_size;
             j[k] += c * one.critical_j;
             coefficient[k] += c * one.strength_coefficient;
             exponent[k] += c * one.hardening_exponent;
@@ -809,6 +829,27 @@ HOT reoxidation(const Params *P, int64_t caught, double t, double *restrict x,
     counters[C_OXIDE_EXCEEDS] += exceeds;
 }
 
+/* ProcessControlAgent.impact: the share of the powder's surface the film covers (before
+ * this step's new surface is paid for), then the film lost on the new surface.  In: the
+ * caught particles' areas before (`old`) and after this impact.  Returns the share of
+ * bared metal the film keeps from welding (efficiency x cover). */
+static double process_control_agent(const Params *P, Pop *pop, int64_t caught,
+                                    const int64_t *slots, const double *old, const double *area,
+                                    int64_t *counters)
+{
+    const double *m = pop->multiplicity;
+    double surface = 0.0, grown = 0.0;
+    for (int64_t i = 0; i < pop->n; i++) surface += (m ? m[i] : 1.0) * pop->surface_area[i];
+    surface *= pop->weight;
+    double cover = surface > 0.0 ? fmin(1.0, pop->pca_film / surface) : 1.0;
+    counters[C_PCA_THIN] += cover < 1.0 ? caught : 0;
+    for (int64_t k = 0; k < caught; k++)
+        grown += (m ? m[slots[k]] : 1.0) * fmax(area[k] - old[k], 0.0);
+    grown *= pop->weight;
+    pop->pca_film = fmax(0.0, pop->pca_film - P->pca_consumption * cover * grown);
+    return P->pca_efficiency * cover;
+}
+
 /* ForgingFracture.impact: Eq. 16 in strain form with the log-space a_c of Eq. 15.
  * The threshold eps_c - (1/2) ln(1 - q) is at least eps_c, so its two transcendentals are
  * evaluated only for the candidates whose strain reaches eps_c.  Branches are written as
@@ -848,21 +889,49 @@ HOT fracture_criterion(const Params *P, int64_t caught, const double *restrict s
     counters[C_COMMINUTION] += below_limit;
 }
 
-/* Engine.fracture with the split hooks: each listed particle becomes two equal fragments.
- * In: parent volume V, shape f, exposed x, area S.  Out: the fragment's. */
-HOT fracture_events(const Params *P, int64_t count, double *restrict V, double *restrict f,
-                    double *restrict x, double *restrict S)
+/* ForgingFracture.impact's fragment shares and particle-size floor: each caught particle's
+ * share u of its first fragment (fracture.fragment_share, Beta(2, 2) from its own draw, or
+ * the paper's halves), and no fracture whose smaller fragment would be finer than
+ * min_crystallites steady crystallites across.  Clears `decision` where the floor stops it. */
+HOT fragment_shares(const Params *P, int64_t caught, const double *restrict draw,
+                    const double *restrict rad, const double *restrict steady,
+                    double *restrict share, unsigned char *restrict decision,
+                    int64_t *restrict counters)
+{
+    const double floor_count = P->min_crystallites, two_pi = 2.0 * PI;
+    int64_t floored = 0;
+    for (int64_t k = 0; k < caught; k++) {
+        double u = 0.5;
+        if (P->fragment_beta)
+            u = fmin(fmax(0.5 + cos((acos(1.0 - 2.0 * draw[k]) - two_pi) / 3.0), SMALLEST_SHARE),
+                     1 - SMALLEST_SHARE);
+        double smaller = P->fragment_beta ? fmin(u, 1.0 - u) : 0.5;
+        int64_t too_small = 2.0 * rad[k] * cbrt(smaller) < floor_count * steady[k];
+        floored += decision[k] && too_small;
+        decision[k] = decision[k] && !too_small;
+        share[k] = u;
+    }
+    counters[C_SIZE_FLOOR] += floored;
+}
+
+/* Engine.fracture with the split hooks: a fragment holding `share` of each listed parent's
+ * volume (geometry.fractured_shape: R_p u^(1/3), b kept; the halves as written there), its
+ * share of the parent's oxide (SurfaceExposure.split).  In: parent volume V, shape f,
+ * exposed x, area S.  Out: the fragment's. */
+HOT fracture_events(const Params *P, int64_t count, const double *restrict share,
+                    double *restrict V, double *restrict f, double *restrict x, double *restrict S)
 {
     const double bare = P->exposure == EXPOSURE_SINCE_FORMATION ? 0.0 : 1.0;
     const double halve = 1.0 / cbrt(2.0);
+    const int64_t beta = P->fragment_beta;
     for (int64_t q = 0; q < count; q++) {
         double rad = radius_of(V[q]);
-        double fragment = rad * halve; /* geometry.fractured_shape: c / 2^(1/2), b kept */
+        double fragment = beta ? rad * cbrt(share[q]) : rad * halve;
         double third = cbrt(f[q]);
-        double volume = 0.5 * V[q];
+        double volume = (beta ? share[q] : 0.5) * V[q];
         double shape = as_oblate(rad * (third * third) / fragment);
-        double area = surface_area(radius_of(volume), shape); /* SurfaceExposure.split */
-        double oxide = 0.5 * (1.0 - x[q]) * S[q];
+        double area = surface_area(radius_of(volume), shape);
+        double oxide = (beta ? share[q] : 0.5) * (1.0 - x[q]) * S[q];
         x[q] = bare * fmin(fmax(1.0 - oxide / area, 0.0), 1.0);
         S[q] = area;
         V[q] = volume;
@@ -1252,7 +1321,8 @@ static void caught_draws(const Params *P, bitgen_t *stream, int64_t n, const int
 
 /* ForgingFracture.impact's decisions, then Engine.fracture with the split hooks of each
  * process: the fragments take the parent's slot and a new one at the end. */
-static int fracture_step(const Params *P, Pop *pop, Work *w, int64_t caught, Tally *T)
+static int fracture_step(const Params *P, Pop *pop, Work *w, Streams *rng, int64_t caught,
+                         Tally *T)
 {
     int64_t *slots = w->slots, fractures = 0, *which = w->index;
     const Mixed m = w->mixed;
@@ -1260,21 +1330,31 @@ static int fracture_step(const Params *P, Pop *pop, Work *w, int64_t caught, Tal
                        m.prefactor, m.power, m.critical, w->fs, w->tmp, w->log_q, w->threshold,
                        w->index, w->decision, T->counters);
     for (int64_t k = 0; k < caught; k++) pop->formation_strain[slots[k]] = w->fs[k];
+    /* one draw of the fragments' stream per particle a step, fracture or not */
+    if (P->fragment_beta) {
+        uniform_fill(rng->fragments, P->pcg64, pop->n, w->tmp);
+        for (int64_t k = 0; k < caught; k++) w->log_q[k] = w->tmp[slots[k]];
+    }
+    fragment_shares(P, caught, w->log_q, w->rad, m.steady, w->share, w->decision, T->counters);
     for (int64_t k = 0; k < caught; k++) {
         which[fractures] = k;
         fractures += w->decision[k];
     }
     if (pop->n + fractures > pop->capacity) return ERR_CAPACITY;
-    /* Gathered copies (scratch the weld criterion below does not read). */
-    double *V = w->Va, *f = w->fa, *x = w->xa, *S = w->Sa;
+    /* Gathered copies of the parents (scratch the weld criterion below does not read): the
+     * first fragments are made from V, f, x, S, the second from Vb, tb, xb, Sb. */
+    double *V = w->Va, *f = w->fa, *x = w->xa, *S = w->Sa, *u = w->ra;
     for (int64_t q = 0; q < fractures; q++) {
         int64_t s = slots[which[q]];
-        V[q] = pop->volume[s];
-        f[q] = pop->shape[s];
-        x[q] = P->exposure_on ? pop->exposed[s] : 0.0;
-        S[q] = P->exposure_on ? pop->surface_area[s] : 1.0;
+        V[q] = w->Vb[q] = pop->volume[s];
+        f[q] = w->tb[q] = pop->shape[s];
+        x[q] = w->xb[q] = P->exposure_on ? pop->exposed[s] : 0.0;
+        S[q] = w->Sb[q] = P->exposure_on ? pop->surface_area[s] : 1.0;
+        u[q] = w->share[which[q]];
+        w->rb[q] = 1.0 - u[q];
     }
-    fracture_events(P, fractures, V, f, x, S);
+    fracture_events(P, fractures, u, V, f, x, S);
+    if (P->fragment_beta) fracture_events(P, fractures, w->rb, w->Vb, w->tb, w->xb, w->Sb);
     for (int64_t q = 0; q < fractures; q++) {
         int64_t s = slots[which[q]];
         pop->volume[s] = V[q];
@@ -1285,17 +1365,45 @@ static int fracture_step(const Params *P, Pop *pop, Work *w, int64_t caught, Tal
         }
         pop->formation_strain[s] = 0.0; /* ForgingFracture.split */
         w->fractured[which[q]] = 1;
-        copy_particle(&w->arrays, pop->n++, s); /* Population.duplicate */
+        int64_t second = pop->n++;
+        copy_particle(&w->arrays, second, s); /* Population.duplicate: for halves, identical */
+        if (P->fragment_beta) {
+            pop->volume[second] = w->Vb[q];
+            pop->shape[second] = w->tb[q];
+            if (P->exposure_on) {
+                pop->exposed[second] = w->xb[q];
+                pop->surface_area[second] = w->Sb[q];
+            }
+        }
     }
     for (int64_t q = 0; q < fractures; q++) which[q] = slots[which[q]];
     T->fractures += real_total(pop, which, fractures);
     return OK;
 }
 
+/* LayerCounting._interdiffuse for particle i: layers stop thinning at the interdiffusion
+ * thickness (at most 2b / that many), and a composite particle whose layers reach it counts
+ * as alloyed.  Returns 1 where they reached it (validity_lamellae_interdiffused). */
+static inline int64_t interdiffuse(const Params *P, Pop *pop, int64_t i)
+{
+    const int64_t S = P->species;
+    double third = cbrt(pop->shape[i]);
+    double minor = radius_of(pop->volume[i]) * (third * third); /* geometry.semi_axes */
+    double most = fmax(2.0 * minor / P->interdiffusion_thickness, 1.0);
+    int64_t reached = pop->layers[i] > most;
+    pop->layers[i] = fmin(pop->layers[i], most);
+    if (S > 1 && reached) {
+        double largest = pop->composition[i * S];
+        for (int64_t s = 1; s < S; s++) largest = fmax(largest, pop->composition[i * S + s]);
+        if (largest < PURE_SHARE) pop->alloyed[i] = 1.0;
+    }
+    return reached;
+}
+
 /* ColdWelding.impact, then Engine.weld with the merge hooks of each process.  Returns the
  * number of welds; their second members are flagged in `dead`. */
 static int64_t weld_step(const Params *P, Pop *pop, Work *w, int64_t pairs, double coating,
-                         double t, Tally *T)
+                         double film_cover, double t, Tally *T)
 {
     const int64_t S = P->species, *slots = w->slots;
     const Mixed m = w->mixed;
@@ -1304,6 +1412,8 @@ static int64_t weld_step(const Params *P, Pop *pop, Work *w, int64_t pairs, doub
         w->third[k] = cbrt(w->f[k]);
         w->tmp[k] = w->rad[k] / w->third[k];
     }
+    if (P->pca) /* the agent's film over the bared metal (ColdWelding.impact) */
+        for (int64_t k = 0; k < 2 * pairs; k++) w->x[k] = w->x[k] * (1.0 - film_cover);
     weld_criterion(P, pairs, coating, w->H, w->V, w->rad, w->tmp, w->x, w->factor, w->tan,
                    m.ductile, m.tensile, m.delta, m.dispersoid, w->fractured, w->decision,
                    w->encapsulated, w->member_a, w->member_b, T->counters);
@@ -1363,7 +1473,11 @@ static int64_t weld_step(const Params *P, Pop *pop, Work *w, int64_t pairs, doub
                 P->clock_since_formation
                     ? 0.0
                     : (1 - share) * pop->formation_strain[a] + share * pop->formation_strain[b];
-        if (P->lamellae) pop->layers[a] += pop->layers[b]; /* LayerCounting.merge */
+        if (P->lamellae) { /* LayerCounting.merge */
+            pop->layers[a] += pop->layers[b];
+            pop->alloyed[a] = (1.0 - share) * pop->alloyed[a] + share * pop->alloyed[b];
+            T->counters[C_INTERDIFFUSED] += interdiffuse(P, pop, a);
+        }
         w->dead[b] = 1;
     }
     int64_t *aa = w->member_a, *aba = w->member_b, n_aa = 0, n_aba = 0; /* free by now */
@@ -1439,10 +1553,11 @@ static int step(const Params *P, Pop *pop, Work *w, Streams *rng, double t, doub
         for (int64_t k = 0; k < caught; k++) pop->hardness[slots[k]] = w->H[k];
     }
 
+    double film_cover = 0.0; /* ProcessControlAgent: the share of bared metal it covers */
     if (P->exposure_on) {
         for (int64_t k = 0; k < caught; k++) {
             w->x[k] = pop->exposed[slots[k]];
-            w->S[k] = pop->surface_area[slots[k]];
+            w->S[k] = w->Sb[k] = pop->surface_area[slots[k]]; /* Sb: the areas before */
         }
         exposure(P, caught, w->rad, w->f, w->x, w->S, w->before);
         if (P->reoxidation) {
@@ -1454,16 +1569,24 @@ static int step(const Params *P, Pop *pop, Work *w, Streams *rng, double t, doub
             pop->exposed[slots[k]] = w->x[k];
             pop->surface_area[slots[k]] = w->S[k];
         }
+        if (P->pca)
+            film_cover = process_control_agent(P, pop, caught, slots, w->Sb, w->S, T->counters);
     }
 
     memset(w->fractured, 0, (size_t)caught);
     if (P->fracture) {
         for (int64_t k = 0; k < caught; k++) w->fs[k] = pop->formation_strain[slots[k]];
-        int status = fracture_step(P, pop, w, caught, T);
+        int status = fracture_step(P, pop, w, rng, caught, T);
         if (status != OK) return status;
     }
 
-    int64_t welds = P->exposure_on && pairs > 0 ? weld_step(P, pop, w, pairs, coating, t, T) : 0;
+    int64_t welds =
+        P->exposure_on && pairs > 0 ? weld_step(P, pop, w, pairs, coating, film_cover, t, T) : 0;
+    if (P->lamellae) { /* LayerCounting.impact: every caught particle, welded ones again */
+        int64_t reached = 0;
+        for (int64_t k = 0; k < caught; k++) reached += interdiffuse(P, pop, slots[k]);
+        T->counters[C_INTERDIFFUSED] += reached;
+    }
     if (welds || w->freed)
         remove_dead(pop, &w->arrays, w->dead, w->removed, dead_list(w->dead, pop->n, w->removed));
     (void)wrapped;
@@ -1484,7 +1607,7 @@ static double catch_rate(const Params *P, double coating) /* engine.catch_rate *
  * SCRATCH_WIDE of `capacity * species` doubles, 64-byte aligned.  The caller allocates it
  * once, zeroed (the `dead` flags must start clear; every step leaves them clear), and
  * passes it to every call: fresh memory each call would be paid for in page faults. */
-#define SCRATCH_DOUBLES 42
+#define SCRATCH_DOUBLES 43
 #define SCRATCH_INTEGERS 10
 #define SCRATCH_BYTES 5
 #define SCRATCH_WIDE 4
@@ -1509,7 +1632,8 @@ static void carve(Work *w, unsigned char *memory, int64_t capacity, int64_t spec
         &w->third,     &w->share,     &w->ra,     &w->rb,       &w->ta,        &w->tb,
         &w->Va,        &w->Vb,        &w->fa,     &w->Ha,       &w->Hb,        &w->xa,
         &w->xb,        &w->Sa,        &w->Sb,     &m->ductile,  &m->tensile,   &m->delta,
-        &m->critical,  &m->prefactor, &m->power,  &m->dispersoid, &w->leftover, &m->tmp};
+        &m->critical,  &m->prefactor, &m->power,  &m->dispersoid, &w->leftover, &m->tmp,
+        &m->steady};
     int64_t **integers[SCRATCH_INTEGERS] = {
         &w->slots,  &w->index,  &w->removed, &w->into,   &w->gone,         &w->member_a, &w->member_b,
         &w->key,    &w->layout, &w->offset};

@@ -13,6 +13,7 @@ from model.engine.compiled.gate import COUNTERS, HARDNESS_LAWS, READINGS, code
 from model.engine.population import MULTIPLICITY
 from model.physics.collision import PLASTIC_COMPLIANCE_RATIO, hertz_compliance
 from model.physics.mills.speeds import caught_speed_atoms
+from model.processes.process_control_agent import ProcessControlAgent
 
 ERRORS = {
     -1: "out of memory",
@@ -45,6 +46,12 @@ MATERIAL_PARAMS = (
     "critical_j",
     "critical_strain",
     "dispersoid",
+    "cold_worked_hardness",
+    "cold_work_strain",
+    "hall_petch_coefficient",
+    "crystallite_size",
+    "steady_crystallite_size",
+    "refinement_strain",
 )
 
 
@@ -81,6 +88,8 @@ class _Params(ctypes.Structure):
                 "strength_flow",
                 "weld_zone",
                 "isotropic",
+                "fragment_beta",
+                "pca",
                 "target",
                 "speed_atom_count",
             )
@@ -102,6 +111,10 @@ class _Params(ctypes.Structure):
                 "fixed_angle",
                 "friction",
                 "compliance_ratio",
+                "min_crystallites",
+                "interdiffusion_thickness",
+                "pca_efficiency",
+                "pca_consumption",
             )
         ]
     )
@@ -119,6 +132,7 @@ POP_ARRAYS = (
     ("last_impact", "last_impact_time"),
     ("formation_strain", "formation_strain"),
     ("layers", "layers"),
+    ("alloyed", "alloyed"),
     ("multiplicity", "multiplicity"),
 )
 
@@ -129,6 +143,7 @@ class _Pop(ctypes.Structure):
         ("capacity", ctypes.c_int64),
         ("weight", ctypes.c_double),
         ("merged_away", ctypes.c_double),
+        ("pca_film", ctypes.c_double),
     ]
 
 
@@ -145,7 +160,7 @@ class _Tally(ctypes.Structure):
 
 
 #: model.engine.streams' streams, in the kernel's order.
-STREAMS = ("impacts", "pairing", "angles", "speeds")
+STREAMS = ("impacts", "pairing", "angles", "speeds", "fragments")
 
 
 class _Streams(ctypes.Structure):
@@ -246,6 +261,9 @@ class CompiledStepper:
         self.capacity = pop._capacity
         self.pop = _Pop()
         self._bind_arrays()
+        # The process control agent's film: its state, carried through the kernel.
+        agents = [p for p in engine.processes if isinstance(p, ProcessControlAgent)]
+        self.agent = agents[0] if agents else None
         # The kernel's scratch, allocated once and zeroed (kernel.c, masweep_scratch_bytes).
         self.scratch = np.zeros(
             self.lib.masweep_scratch_bytes(self.capacity, engine.species), dtype=np.uint8
@@ -269,6 +287,8 @@ class CompiledStepper:
         engine, pop = self.engine, self.engine.pop
         self._bind_arrays()  # cheap, and safe should anything have reallocated them
         self.pop.n, self.pop.weight, self.pop.merged_away = pop.n, pop.weight, pop.merged_away
+        if self.agent is not None:
+            self.pop.pca_film = self.agent.film
         tally, time = _Tally(), ctypes.c_double(t)
         status = self.lib.masweep_advance(
             ctypes.byref(self.params),
@@ -284,6 +304,8 @@ class CompiledStepper:
                 f"compiled kernel: {ERRORS.get(status, status)} at t = {time.value} s"
             )
         pop.n, pop.weight, pop.merged_away = self.pop.n, self.pop.weight, self.pop.merged_away
+        if self.agent is not None:
+            self.agent.film = self.pop.pca_film
         for key in TALLIES:
             engine.tally[key] += getattr(tally, key)
         engine.impacts_per_particle += tally.impacts_per_particle
@@ -340,6 +362,8 @@ def _params(engine, species) -> _Params:
         strength_flow=physics.strength == "flow",
         weld_zone=physics.weld_region == "plastic_zone",
         isotropic=mill.impact_angle_distribution == "isotropic",
+        fragment_beta=physics.fragment_split == "beta",
+        pca=scene.has("pca"),
         target=engine.target,
         of=ctypes.addressof(species),
         catch_probability=scene.numerics.catch_probability,
@@ -354,5 +378,9 @@ def _params(engine, species) -> _Params:
         fixed_angle=mill.impact_angle,
         friction=mill.friction_coefficient,
         compliance_ratio=PLASTIC_COMPLIANCE_RATIO,
+        min_crystallites=physics.min_crystallites,
+        interdiffusion_thickness=physics.interdiffusion_thickness,
+        pca_efficiency=0.0 if scene.pca is None else scene.pca.efficiency,
+        pca_consumption=0.0 if scene.pca is None else scene.pca.consumption,
         **{name: getattr(mill, name) for name in MILL_PARAMS},
     )
