@@ -2,23 +2,26 @@
 
 `model.engine.engine.expected_cost` counts a scene's particle-impacts at its initial catch
 rate, plus, on the numpy kernel, the fixed cost of its time steps (4000 particle-impacts a
-step).  The rates that turn it into seconds are the benchmarks' (README, Performance; one
-core of the machine they ran on): the compiled kernel does about 2e7 particle-impacts per
-second; the numpy kernel about 2e6 at the default numerics, where the steps' fixed cost is
-four fifths of expected_cost, so about 1e7 of expected_cost per second.  Every scene adds
-about 20 ms of scheduling and writing (benchmarks: 10 to 15 ms).
+step).  The rates that turn it into seconds were measured on one core of this machine
+(2 cores, shared), on the Table A1 scene of the accuracy study (Cu, SPEX preset, 8 h, the
+default numerics): the compiled kernel ran it in 0.42 s, about 4e6 of expected_cost per
+second, and the same scene with every collision energetic (mill.impact_share = 1, 25 times
+the impacts) in 4.5 s, about 9e6 a second; 6e6 is within a factor of 1.5 of both.  The
+numpy kernel ran it in 1.4 s, about 1e7 of expected_cost per second (four fifths of it the
+steps' fixed cost).  Every scene adds about 20 ms of scheduling and writing (benchmarks: 10
+to 15 ms).
 
 The estimate assumes the compiled kernel wherever a scene allows it, and is rough, within
-about a factor of two: the catch rate changes as the powder hardens and flattens.
-tests/cli/test_total_work.py holds it to that for the Table A1 scene, against the times the
-accuracy study measured (README: 0.49 s compiled, 4.6 s numpy).
+about a factor of two: the catch rate changes as the powder hardens and flattens, and a
+step's cost grows with the whole population, not only the particles it catches.
+tests/cli/test_total_work.py holds it to that for the Table A1 scene.
 """
 
 from model.engine.compiled.gate import unsupported
 from model.engine.engine import expected_cost
 from sweep.campaign import Campaign
 
-COMPILED_RATE = 2e7  # expected_cost per second, compiled kernel
+COMPILED_RATE = 6e6  # expected_cost per second, compiled kernel
 NUMPY_RATE = 1e7  # expected_cost per second, numpy kernel
 PER_SCENE = 0.02  # s of dask and netCDF work per scene
 

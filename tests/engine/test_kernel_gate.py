@@ -10,6 +10,7 @@ table, whether kernel.c implements it.  Until then `unsupported` sends it to num
 import dataclasses
 import re
 import warnings
+from pathlib import Path
 
 import pytest
 from support import scenes
@@ -30,7 +31,9 @@ from model.engine.compiled.build import SOURCE
 from model.engine.engine import choose_kernel
 from model.physics import geometry, hardening
 from model.physics.hardening import HARDNESS_LAWS, HardnessLaw
+from sweep.campaign import load_campaign
 
+CAMPAIGNS = Path(__file__).resolve().parents[2] / "campaigns"
 GROUPS = {"mill": MILL_FIELDS, "powder": SPECIES_FIELDS, "numerics": NUMERICS_FIELDS}
 
 
@@ -258,3 +261,12 @@ def test_the_shared_constants_are_part_of_the_build_and_its_cache_key(monkeypatc
 def test_the_kernel_raises_the_counters_of_the_processes_it_implements():
     scene = scenes.scene(*scenes.NI_Y2O3, time="2 min", effects=KERNEL_EFFECTS, atmosphere="air")
     assert set(gate.COUNTERS) == set(Engine(scene).counters)
+
+
+# --- the shipped campaigns -------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("path", sorted(CAMPAIGNS.glob("*.toml")), ids=lambda p: p.stem)
+def test_every_scene_of_every_shipped_campaign_runs_compiled(path):
+    reasons = {entry.id: gate.unsupported(entry.scene) for entry in load_campaign(path).scenes}
+    assert reasons and {scene_id: r for scene_id, r in reasons.items() if r is not None} == {}
