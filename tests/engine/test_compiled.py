@@ -472,3 +472,25 @@ def test_every_alternative_reading_matches_numpy_at_length(option, reading):
     """Each alternative reading on its own over 30 minutes of the shaker (the cases above
     take them in combination, over minutes)."""
     assert_same_run(one_species(**{option: reading}))
+
+
+@pytest.mark.parametrize(
+    "effects", [("deformation", "hardening"), ("deformation", "welding", "fracture")], ids="+".join
+)
+def test_trapping_by_cross_section_matches_numpy_with_and_without_pairs(effects):
+    """Each particle caught at its own chance (no pairing: nothing welds or fractures) or a
+    pair at its members' mean, and with two species of their own weights."""
+    for powder in ([scenes.CU], scenes.NI_Y2O3):
+        s = scenes.scene(
+            *powder,
+            time="20 min",
+            interval="5 min",
+            effects=effects,
+            particles=256,
+            seed=6,
+            physics={"trapping": "cross_section"},
+            numerics={"species_shares": "equal"},
+        )
+        engine, ds = assert_same_run(s)
+        assert engine.pairing == ("welding" in effects)
+        assert engine.particle_impacts > 5 * engine.target

@@ -52,7 +52,7 @@ READINGS = {
     "weld_region": {"plastic_zone": True, "particle": True},
     "fracture_clock": {"since_formation": True, "since_fracture": True},
     "fragment_split": {"beta": True, "halves": True},
-    "trapping": {"uniform": True, "cross_section": False},
+    "trapping": {"uniform": True, "cross_section": True},
 }
 
 #: Every other setting of a scene, as group.field: True where the compiled path takes its

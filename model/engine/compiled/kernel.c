@@ -159,6 +159,7 @@ typedef struct {
     int64_t exposure, clock_since_formation, strength_flow, weld_zone, isotropic;
     int64_t fragment_beta; /* physics.fragment_split = "beta" (else the paper's halves) */
     int64_t pca;           /* effect pca: a process control agent's film */
+    int64_t trapping;      /* physics.trapping = "cross_section" (else uniform) */
     int64_t target;
     int64_t speed_atom_count;  /* 0: every impact at the mean speed */
     const double *speed_atoms; /* speeds/mean of caught particles, equally likely (speeds.py) */
@@ -232,6 +233,7 @@ typedef struct {
     double *tmp, *log_q, *threshold, *third, *share;
     double *ra, *rb, *ta, *tb, *Va, *Vb, *fa, *Ha, *Hb, *xa, *xb, *Sa, *Sb;
     double *comp, *ss, *comp_b, *ss_b;
+    double *trap; /* each particle's chance of being trapped relative to the powder's */
     Mixed mixed;
     int64_t *slots, *index, *removed, *into, *gone, *member_a, *member_b;
     int64_t *key; /* each caught particle's pair's draws: its first member's (a group's leader) */
@@ -1079,12 +1081,58 @@ HOT weld_species(const Params *P, int64_t count, const double *restrict Va,
 
 /* --- one time step (Engine._step) -------------------------------------------------------- */
 
+/* catch_particles where trapping goes by cross section (Engine._step with weights): each
+ * particle's chance is p w, a pair's its members' mean; every draw is read. */
+static int64_t catch_trapped(const Params *P, const Pop *pop, Work *w, Streams *rng, double p,
+                             int64_t *pairs_out, int64_t *wrapped_out)
+{
+    const int64_t n = pop->n;
+    const double *trap = w->trap;
+    double *draw = w->draw, *position = w->position, *chance = w->tmp;
+    int64_t *slots = w->slots, caught = 0, pairs = 0, m = 0;
+    if (P->pairing) m = (int64_t)integers(rng->pairing, (uint64_t)n);
+    uniform_fill(rng->impacts, P->pcg64, n, draw);
+    if (!P->pairing) {
+        for (int64_t i = 0; i < n; i++) {
+            double c = p * trap[i];
+            slots[caught] = i;
+            position[caught] = draw[i] / c;
+            caught += draw[i] < c;
+        }
+        for (int64_t k = 0; k < caught; k++) w->key[k] = slots[k];
+        *pairs_out = *wrapped_out = 0;
+        return caught;
+    }
+    for (int64_t i = 0; i < n; i++) { /* first members, ascending (uniform_pairs) */
+        int64_t partner = ((m - i) % n + n) % n;
+        double c = p * 0.5 * (trap[i] + trap[partner]);
+        slots[pairs] = i;
+        chance[pairs] = c;
+        pairs += i < partner && draw[i] < c;
+    }
+    for (int64_t j = 0; j < pairs; j++) {
+        slots[pairs + j] = ((m - slots[j]) % n + n) % n;
+        position[j] = position[pairs + j] = draw[slots[j]] / chance[j];
+    }
+    caught = 2 * pairs;
+    for (int64_t i = 0; i < n; i++) /* singles: their own chance */
+        if (((m - i) % n + n) % n == i && draw[i] < p * trap[i]) {
+            slots[caught] = i;
+            position[caught++] = draw[i] / (p * trap[i]);
+        }
+    for (int64_t k = 0; k < caught; k++)
+        w->key[k] = (k >= pairs && k < 2 * pairs) ? slots[k - pairs] : slots[k];
+    *pairs_out = pairs, *wrapped_out = 0;
+    return caught;
+}
+
 /* Caught particles, ordered [first members of caught pairs, their partners, singles] in
  * `slots`; the pairs' members share their draw (radial position) in `position`.  Returns
  * the number caught; *pairs_out the pairs, *wrapped_out the first members below m/2. */
 static int64_t catch_particles(const Params *P, const Pop *pop, Work *w, Streams *rng, double p,
                                int64_t *pairs_out, int64_t *wrapped_out)
 {
+    if (P->trapping) return catch_trapped(P, pop, w, rng, p, pairs_out, wrapped_out);
     const int64_t n = pop->n;
     double *draw = w->draw, *position = w->position;
     int64_t *slots = w->slots;
@@ -1222,17 +1270,22 @@ static int64_t catch_weighted(const Params *P, Pop *pop, Work *w, Streams *rng, 
     /* the catch: a pair of equal size by its first member's draw; a lighter member of a
      * group by its own (it meets a piece of the leader in a collision of its own) */
     int64_t caught_pairs = 0, *slots = w->slots, *key = w->index;
+    const double *trap = P->trapping ? w->trap : NULL; /* a pair: its members' mean chance */
+    double *together = w->tmp;
     for (int64_t q = 0; q < pairs; q++) {
         const int64_t k = M[first[q]] > M[second[q]] ? second[q] : first[q];
+        const double c = trap ? p * 0.5 * (trap[first[q]] + trap[second[q]]) : p;
         first[caught_pairs] = first[q], second[caught_pairs] = second[q], key[caught_pairs] = k;
-        caught_pairs += draw[k] < p;
+        together[caught_pairs] = c;
+        caught_pairs += draw[k] < c;
     }
     int64_t singles = 0, *single = w->removed, alone = 0, *lone_leader = w->layout;
     for (int64_t i = 0; i < n; i++) {
+        const double c = trap ? p * trap[i] : p;
         single[singles] = i;
-        singles += w->lone[i] && draw[i] < p;
+        singles += w->lone[i] && draw[i] < c;
         lone_leader[alone] = i; /* the layout is no longer needed */
-        alone += w->leftover[i] > 0.0 && draw[i] < p;
+        alone += w->leftover[i] > 0.0 && draw[i] < c;
     }
     /* Engine._split_pieces: a piece for each caught member (in pair order), then those a
      * leader's own draw catches with no one to meet, as powers of two (highest first) */
@@ -1304,7 +1357,11 @@ static int64_t catch_weighted(const Params *P, Pop *pop, Work *w, Streams *rng, 
         slots[caught] = piece[q];
         w->key[caught++] = piece_key[q];
     }
-    for (int64_t k = 0; k < caught; k++) w->position[k] = draw[w->key[k]] / p;
+    for (int64_t k = 0; k < caught; k++) { /* the chance each was caught at */
+        double c = p;
+        if (trap) c = k < 2 * caught_pairs ? together[k % caught_pairs] : p * trap[w->key[k]];
+        w->position[k] = draw[w->key[k]] / c;
+    }
     *pairs_out = caught_pairs;
     return caught;
 }
@@ -1595,6 +1652,28 @@ static int step(const Params *P, Pop *pop, Work *w, Streams *rng, double t, doub
 
 /* --- Engine.run between two output times ------------------------------------------------- */
 
+/* Engine._trapping_weights (contact.trapping_weights): w = (1 + c / r0)^2 over its mean
+ * weighted by the powder each particle holds.  Returns the largest. */
+static double trapping_weights(const Params *P, const Pop *pop, double coating, double *trap)
+{
+    const double *m = pop->multiplicity;
+    const double zone = sqrt(P->ball_radius * centre_approach(P, coating)); /* r0 */
+    double held = 0.0, weighted = 0.0, most = 0.0;
+    for (int64_t i = 0; i < pop->n; i++) {
+        double major = radius_of(pop->volume[i]) / cbrt(pop->shape[i]);
+        double area = 1.0 + major / zone, v = (m ? m[i] : 1.0) * pop->volume[i];
+        trap[i] = area * area;
+        held += v;
+        weighted += trap[i] * v;
+    }
+    const double scale = held / weighted;
+    for (int64_t i = 0; i < pop->n; i++) {
+        trap[i] = trap[i] * scale;
+        most = fmax(most, trap[i]);
+    }
+    return most;
+}
+
 static double catch_rate(const Params *P, double coating) /* engine.catch_rate */
 {
     double alpha0 = centre_approach(P, coating);
@@ -1607,7 +1686,7 @@ static double catch_rate(const Params *P, double coating) /* engine.catch_rate *
  * SCRATCH_WIDE of `capacity * species` doubles, 64-byte aligned.  The caller allocates it
  * once, zeroed (the `dead` flags must start clear; every step leaves them clear), and
  * passes it to every call: fresh memory each call would be paid for in page faults. */
-#define SCRATCH_DOUBLES 43
+#define SCRATCH_DOUBLES 44
 #define SCRATCH_INTEGERS 10
 #define SCRATCH_BYTES 5
 #define SCRATCH_WIDE 4
@@ -1633,7 +1712,7 @@ static void carve(Work *w, unsigned char *memory, int64_t capacity, int64_t spec
         &w->Va,        &w->Vb,        &w->fa,     &w->Ha,       &w->Hb,        &w->xa,
         &w->xb,        &w->Sa,        &w->Sb,     &m->ductile,  &m->tensile,   &m->delta,
         &m->critical,  &m->prefactor, &m->power,  &m->dispersoid, &w->leftover, &m->tmp,
-        &m->steady};
+        &m->steady,    &w->trap};
     int64_t **integers[SCRATCH_INTEGERS] = {
         &w->slots,  &w->index,  &w->removed, &w->into,   &w->gone,         &w->member_a, &w->member_b,
         &w->key,    &w->layout, &w->offset};
@@ -1676,7 +1755,9 @@ int masweep_advance(const Params *P, Pop *pop, Streams *rng, double *t, double t
                 hard += pop->volume[i] * pop->hardness[i];
             }
         double coating = hard / held;
-        double rate = catch_rate(P, coating), remaining = t_end - *t, dt, p;
+        double most = P->trapping ? trapping_weights(P, pop, coating, w.trap) : 1.0;
+        /* the most exposed particle's chance stays within catch_probability */
+        double rate = catch_rate(P, coating) * most, remaining = t_end - *t, dt, p;
         int arrive = rate * remaining <= P->catch_probability * (1.0 + ARRIVAL_TOLERANCE);
         if (arrive) {
             dt = remaining;
@@ -1685,6 +1766,7 @@ int masweep_advance(const Params *P, Pop *pop, Streams *rng, double *t, double t
             dt = P->catch_probability / rate;
             p = P->catch_probability;
         }
+        p /= most; /* the powder's chance per step; w p each particle's */
         status = step(P, pop, &w, rng, *t, p, coating, T);
         T->steps++;
         T->impacts_per_particle += p;

@@ -90,6 +90,7 @@ class _Params(ctypes.Structure):
                 "isotropic",
                 "fragment_beta",
                 "pca",
+                "trapping",
                 "target",
                 "speed_atom_count",
             )
@@ -364,6 +365,7 @@ def _params(engine, species) -> _Params:
         isotropic=mill.impact_angle_distribution == "isotropic",
         fragment_beta=physics.fragment_split == "beta",
         pca=scene.has("pca"),
+        trapping=physics.trapping == "cross_section",
         target=engine.target,
         of=ctypes.addressof(species),
         catch_probability=scene.numerics.catch_probability,
