@@ -16,47 +16,48 @@ from sweep.campaign import load_campaign
 
 ROOT = Path(__file__).resolve().parents[2]
 
-#: Computed at MODEL_VERSION below (0.6.0: milled powder (issue 13) with per-species weights (issue 15)).
-PINNED_VERSION = "0.6.0"
+#: Computed at MODEL_VERSION below (0.6.1: issue 13's physics on the compiled kernel, the
+#: agent's film counting multiplicities).
+PINNED_VERSION = "0.6.1"
 #: In the order `masweep expand` lists the scenes; whitespace-separated.
 IDS = {
     "campaigns/al-pca.toml": """
-        406912b0fea6df9f d8d6b80a38561a7d 763ce7a3845a3240 a4586eaf02aa8b14
+        043c6c7f5bb4847a 97905ac7aa788dce c173900dc8edb0d2 b2e207792dfd97e9
     """.split(),
     "campaigns/cu-nb-attritor.toml": """
-        66b0696cc336fe4f 13d119199b8aae78 8a97bac0a81b2f9a
+        712dcd6608162e66 ec39e760d33c0558 b6d87a9f49e39a09
     """.split(),
     "campaigns/cu-spex.toml": """
-        d7077715b4f570dc d9ecb0c28fe0c872 47bfd9ed0677e2ca 1d008c170d192a4b c88eb2b2462b8fa8
-        fe6ffd55f2ad20f4 1bea95c9f6a9a5d6 a26ec26284eec3e2 3ca7a0b036b35b38 7b48eabc6ab3ef71
-        d0d5836e1cbd8887 1ed6b48a00bf939a b67844054b90dad9 649489be1ed5303d 3c5b34414d112b67
-        190b666f4ace902e ccbe1693bd2df8db a162142082979327 f14f875a33c6913d d68b19a106323996
-        dce75c46f5832dff db824d910f576a6d b3abdfe78678b936 3978178b0dd04390 1d05d310252fb883
-        02da6cf20f1887d5 ff964a9749ef42a3 f19419b896eaa80b 6534a680aa95b4b1 57cc2bbbd38ba4eb
-        e04e0808578b51da f6c5fe8137975cda b4ac7e1b78a65c6a b81533c886dc050f c8d3f6d2643b1a35
-        192808c17b115d48 837aef61a4b2eb0d 8fb576847a911191 1e78be29af9bf768 486d1fa383fae9c2
-        88faf73506ccce9e 6583d35363024fb6 255369fcd7e00c25 93b99067034d5440 1985b0d0847bb2ac
-        bb74522c634f4b00 3aeeb4d9ed085f7d 8c188c171da3390f 8a1e1c46a8eda67f 4490c21f93e14d9d
-        4ed4c2331de02fd1 d20f51f0e03e853a a0e636aa4e3561fd 823b4a48da77540e 127958285b1ea8bf
-        1db33d4ef865c1df e2a8cc51a670e7ad 4b56ca85b984325c c700cd4ab55a520d b46247cf9d3895a0
-        45bf81c48202052a 772c96c07a55bcd1 f42d9cb0338b14e8 6995ea8de24ea5ae 6311005035efab65
-        8d99b2fe27d5bde9 cf63a39a66d21a07 3af0a05620d4b6d7 2b81df72453e9a05 811989bbfc1089df
-        72c6e9fea199e174 fbba66cc5fba9e72
+        7c5009e653f4efd1 d554710d8547f443 181ed09aac443837 1b3f138d1ea21044 57158c034361ab76
+        99267de49c2b8830 bbf4d6e529501ee0 9a15e33002499369 104a7904d55de0dc ce08bdc32335b700
+        509f6c2a2bcdbbea a191c3779374abdf f423628b6d564d52 660b8f3ee4e2e698 187d97abf6ed579a
+        f8cac2d25f59450a 6b380730d33cdbfe acb207701552c574 8eacfa8300e0553c 78894758279b1032
+        8af2e14918611387 4f6f82d27d2bed66 ac7461738f8c9b95 2580e6c06f02827e 29bf08b02820eed1
+        a7c540b18865bfe0 472e6fe5988ac564 d2a576947e99adb1 5d7326f0649635af fb081776076e746d
+        bb08a0b08307e2c1 8711d698cd1544c1 5bd9838c9bb81062 7bbdc922ba0a2bfd 616eacd16eab9b03
+        06597bf35e859f42 59c821de71da7f2f 99c1594bd2d28530 c7b6fbc2029a8a0d f2fba6a9a44cd14d
+        edc53bc319118507 a4ee2007a3c88b69 4d1a53d13a32e8f8 46ef76b6df89d6d8 3a782cac34d99372
+        612c59b2638db064 a61490d3b91ad3bd 0e6703996810bd34 62314f9a05e24f7c 2d78423b121e7dc5
+        3823898ceb1faac1 5040fb8391e9d16f 0b816efa16a6cd98 3ebb751defcc890d 2cee05fa14c90425
+        b9957fc90d1b0229 a2d7f0c5aa92a3b7 a6538d9535605ee1 5b5dcb3f51e4dbaf 2f67bce50c49bfd4
+        d913e674e23b52c1 2ae40b67e0141e40 4b79978335ee1883 79cc4b58dc262b0d f42759a216eff287
+        fa14c665a5b549ec d4d49bb22fe990d8 5f6324775aa53cd7 ca16298ccbe0b62e b2109fee8f651fdb
+        7e63eacd5891f03a 2144cd62870547cc
     """.split(),
     "campaigns/hardening-only.toml": """
-        f9562498c143ea85 3587b4b22a6f223b eeea0519bceb08ac 3f445734990b04e0 1fda84d45a31a215
-        4f316ae4e8c1aa63 22114420db5207d4 3be44bb412bd4814 ee3311e179de5e2d
+        6963f4c41bf5cb2e 06d70812bc342d27 a5db3b8c9b42bdb5 1457ea55fb71bfa7 a3a8e6fc65fbee49
+        744358cc69a0ee93 ae9b65ae174e2a39 d16c0a5320083dea 8af0b6e0cbef913f
     """.split(),
     "campaigns/ni-y2o3-ods.toml": """
-        d311220303b4aa25 8cb16aa4e7e35a7f b838ccda04a67835 c7767d9827f747d0 d7f869edd1c252ba
-        5b70f51384c096d4
+        2a4e656d97f904a9 f06be1753e96c045 70ae0511eae8eeb4 736e88c3d10851f3 28968d48a3ae68fd
+        d31f7915aa0eb977
     """.split(),
     "campaigns/planetary-balls.toml": """
-        bd9e25a7b865a4da a83c955972feb11a 34354e448680871e 1906c997390e6a51 701034f1eb8c4019
-        b6777597a10ebd6e c53f241c2c4d3211 f6cb73ce43eae5c2 c190b1fa637e3840
+        a73c4cb032b4c12e 3b83b2ce2e9a80ea 66bd359a3a6b6ef5 0c056c9cd40d51d0 4296f007278a337b
+        8489a0022bf47576 79ae6b3efe0f4537 01d03682e0b52cf0 6f85bece960dc0bb
     """.split(),
     "campaigns/smoke.toml": """
-        1283f1babde5ca58 ca05bce9e1e40229 6236776a89889788 ee3fadc9afaaa9a7
+        901500189b96aeda f21d750ed1f354a9 a29647480b63f5bc 056fe8facb1dda8e
     """.split(),
 }
 
