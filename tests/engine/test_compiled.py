@@ -32,11 +32,7 @@ from model.engine.compiled import build, gate, stepper
 from model.engine.compiled.stepper import failure
 from model.engine.engine import choose_kernel
 
-#: Every effect kernel.c implements (the gate's table); the scenes below use them all.
-KERNEL_EFFECTS = tuple(name for name, on in gate.EFFECTS.items() if on)
-FIVE = tuple(
-    e for e in ("deformation", "hardening", "welding", "fracture", "lamellae") if gate.EFFECTS[e]
-)
+FIVE = ("deformation", "hardening", "welding", "fracture", "lamellae")
 RTOL = 1e-9  # rounding differences carried through a few hundred steps stay far below this
 ATOL_FRACTION = 1e-12  # for fractions in [0, 1], where 0 may come out as one rounding error
 LAWS = [law for law, on in gate.HARDNESS_LAWS.items() if on]
@@ -172,15 +168,13 @@ def mirror_scene(index: int, effects, count: int, particles: int = 64, impacts: 
     return milled(impacts / float(engine.catch_rate(engine.coating_hardness())))
 
 
-COMBINATIONS = [
-    effects for effects in effect_combinations() if all(gate.EFFECTS[e] for e in effects)
-]
+COMBINATIONS = effect_combinations()
 
 
 def test_the_combinations_are_those_the_registry_allows():
-    """200 of the 2^8 subsets of the other effects with deformation: the rest lack a weld
-    mechanism for reoxidation, dispersoids or lamellae."""
-    assert len(effect_combinations()) == 2 * 2 * 2 * (1 + 3 * 2**4)  # hardening, fracture, angle
+    """392 of the 2^9 subsets of the other effects with deformation: the rest lack a weld
+    mechanism for reoxidation, pca, dispersoids or lamellae."""
+    assert len(COMBINATIONS) == 2 * 2 * 2 * (1 + 3 * 2**4)  # hardening, fracture, angle
     assert all(gate.EFFECTS[name] for effects in COMBINATIONS for name in effects)
 
 
@@ -241,32 +235,27 @@ def events(ds) -> dict:
 
 
 #: Every effect but the angle (which suppresses welding, docs/model.md 4.12).
-KERNEL_EFFECTS = tuple(name for name in EFFECTS if gate.EFFECTS[name])
-HEAD_ON = [name for name in EFFECTS if name != "impact_angle" and gate.EFFECTS[name]]
+HEAD_ON = [name for name in EFFECTS if name != "impact_angle"]
+#: ... and but the process control agent, whose film keeps Ni from closing over the oxide.
+WITHOUT_AGENT = [name for name in HEAD_ON if name != "pca"]
 
 
-def ready(*powder):
-    """The species with a hardness law kernel.c implements (voce for the metals)."""
-    return [p if p["material"] == "Y2O3" else {**p, "hardness_law": "voce"} for p in powder]
-
-
-def in_air(*powder, effects=HEAD_ON, time="20 min", particles=128, seed=3):
+def in_air(*powder, effects=WITHOUT_AGENT, time="20 min", particles=128, seed=3):
     """A scene in air in Table A1's mill, recorded every 5 min."""
     return scenes.scene(
-        *ready(*powder),
+        *powder,
         time=time,
         interval="5 min",
         effects=effects,
         particles=particles,
         seed=seed,
         atmosphere="air",
-        physics=scenes.COMPILED_READINGS,
     )
 
 
 def test_the_mirrored_events_happen_on_both_kernels():
-    """A scene with every effect but the angle welds, encapsulates, fractures, re-covers bared
-    metal and is blocked by dispersoids, and the kernels agree on all of it."""
+    """A scene with every effect but the angle and the agent welds, encapsulates, fractures,
+    re-covers bared metal and is blocked by dispersoids, and the kernels agree on all of it."""
     powder = (species(n, RADII[n], f) for n, f in zip(POWDERS[3], FRACTIONS[3], strict=True))
     engine, ds = assert_same_run(in_air(*powder, time="40 min", particles=256, seed=5))
     assert all(value > 0 for value in events(ds).values()), events(ds)
@@ -282,7 +271,6 @@ def test_a_brittle_species_alone_matches_numpy():
         effects=("deformation", "hardening", "welding", "fracture"),
         particles=256,
         seed=3,
-        physics=scenes.COMPILED_READINGS,
     )
     a, _ = assert_same_run(s)
     assert a.props["ductile"][0] == 0.0
@@ -297,7 +285,7 @@ def one_species(effects=FIVE, time="30 min", **physics):
         particles=256,
         seed=3,
         mill={"preset": "spex-8000"},
-        physics={**scenes.COMPILED_READINGS, **physics},
+        physics=physics,
     )
 
 
@@ -311,13 +299,12 @@ def test_both_ways_of_rescaling_the_population_match_numpy():
     growing, _ = assert_same_run(one_species(("deformation", "hardening", "fracture"), "2 h"))
     assert growing.pop.weight > start  # merged: weight doubled
     two = scenes.scene(
-        *ready(*scenes.NI_Y2O3),
+        *scenes.NI_Y2O3,
         time="2 h",
         interval="30 min",
         effects=("deformation", "hardening", "fracture"),
         particles=256,
         seed=3,
-        physics=scenes.COMPILED_READINGS,
     )
     merged, _ = assert_same_run(two)  # per species, the most crowded first, by multiplicity
     start = Engine(two).pop
@@ -338,7 +325,6 @@ def test_a_spread_of_impact_speeds_matches_numpy(mill, base_mill):
     draws matter: the same scene at the mean speed throughout ends elsewhere."""
     base = scenes.TABLE_A1_MILL if base_mill is None else base_mill
     physics = {"weld_region": "plastic_zone"} if base_mill is None else {}
-    physics = {**scenes.COMPILED_READINGS, **physics}
 
     def scene(**changes):
         return scenes.scene(
@@ -363,7 +349,7 @@ def test_a_spread_of_impact_speeds_matches_numpy(mill, base_mill):
 
 def test_the_generic_bit_generator_path_matches_the_inline_pcg64():
     """Any bit generator other than PCG64 goes through numpy's function pointers."""
-    s = mirror_scene(7, KERNEL_EFFECTS, 3)
+    s = mirror_scene(7, tuple(EFFECTS), 3)
     engine = Engine(s.with_numerics(kernel="compiled"))
     engine.stepper.params.pcg64 = 0
     generic = engine.run()
@@ -372,7 +358,7 @@ def test_the_generic_bit_generator_path_matches_the_inline_pcg64():
 
 def test_same_scene_and_seed_give_identical_output_in_concurrent_threads():
     """The kernel keeps no global state and releases the GIL: threads cannot interfere."""
-    s = mirror_scene(11, KERNEL_EFFECTS, 2).with_numerics(kernel="compiled")
+    s = mirror_scene(11, tuple(EFFECTS), 2).with_numerics(kernel="compiled")
     alone = Engine(s).run()
     with concurrent.futures.ThreadPoolExecutor(2) as pool:
         together = list(pool.map(lambda _: Engine(s).run(), range(4)))
@@ -409,13 +395,7 @@ def test_one_species_has_no_composition_for_the_kernel():
 
 
 def test_auto_chooses_the_compiled_kernel_for_every_shipped_kind_of_scene():
-    two_species = scenes.scene(
-        *ready(*scenes.CU_NB),
-        time="5 min",
-        interval="5 min",
-        seed=0,
-        physics=scenes.COMPILED_READINGS,
-    )
+    two_species = scenes.scene(*scenes.CU_NB, time="5 min", interval="5 min", seed=0)
     assert Engine(two_species).run().attrs["kernel"] == "compiled"
     assert Engine(one_species(time="5 min")).run().attrs["kernel"] == "compiled"
 

@@ -12,7 +12,6 @@ import warnings
 from pathlib import Path
 
 import pytest
-from support.scenes import COMPILED_READINGS
 
 from model.config.scene import build_scene
 from model.engine import engine
@@ -203,12 +202,8 @@ def test_a_missing_compiler_is_reported_as_such(tmp_path, monkeypatch, fresh_loa
 def test_the_numpy_fallback_warns_once_per_process(monkeypatch, fresh_loader):
     monkeypatch.setattr(build, "compiler", lambda: None)
     monkeypatch.setattr(engine, "_warned", False)
-    scene = build_scene(  # a scene kernel.c runs (support.scenes.COMPILED_READINGS)
-        {
-            "milling_time": "1 min",
-            "powder": [{"material": "Cu", "particle_radius": "25 um", "hardness_law": "voce"}],
-            "physics": COMPILED_READINGS,
-        }
+    scene = build_scene(  # a scene kernel.c runs
+        {"milling_time": "1 min", "powder": [{"material": "Cu", "particle_radius": "25 um"}]}
     )
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")  # as after a library resets the filters

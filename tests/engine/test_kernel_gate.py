@@ -116,7 +116,7 @@ def test_a_new_reading_is_a_gap_and_runs_on_numpy(monkeypatch):
     scene = scenes.scene(
         scenes.CU_VOCE,
         time="2 min",
-        physics={**scenes.COMPILED_READINGS, "exposure": "never_covered"},
+        physics={"exposure": "never_covered"},
     )
     engine, ds = run_without_warnings(scene)
     assert ds.attrs["kernel"] == "numpy"
@@ -127,7 +127,7 @@ def test_a_new_number_of_the_physics_is_a_gap_and_runs_on_numpy(monkeypatch):
     monkeypatch.setitem(PHYSICS_FIELDS, "new_constant", Field("1", "test only", minimum=0.0))
     monkeypatch.setitem(PHYSICS_DEFAULTS, "new_constant", 1.0)
     assert gaps() == ["physics.new_constant"]
-    scene = scenes.scene(scenes.CU_VOCE, time="2 min", physics=scenes.COMPILED_READINGS)
+    scene = scenes.scene(scenes.CU_VOCE, time="2 min")
     _, ds = run_without_warnings(scene)
     assert ds.attrs["kernel_reason"] == (
         "kernel.c cannot run this scene: it does not know physics.new_constant"
@@ -174,9 +174,7 @@ def test_a_law_kernel_c_lacks_runs_on_numpy_with_the_reason(monkeypatch):
 def test_any_number_of_species_runs_compiled():
     three = (species("Cu", "25 um", 0.6), species("Nb", "20 um", 0.3), species("Y2O3", "5 um", 0.1))
     for powder in (scenes.CU_NB, scenes.NI_Y2O3, three):
-        voce = [{**s, "hardness_law": "voce"} if s["material"] != "Y2O3" else s for s in powder]
-        scene = scenes.scene(*voce, time="2 min", physics=scenes.COMPILED_READINGS)
-        assert choose_kernel(scene)[0] == "compiled"
+        assert choose_kernel(scenes.scene(*powder, time="2 min"))[0] == "compiled"
 
 
 #: Every effect kernel.c implements (the gate's table).
@@ -202,7 +200,7 @@ def test_what_the_table_marks_implemented_runs_compiled(effects, law, physics):
         species("Y2O3" if "dispersoids" in effects else "Cu", "25 um", hardness_law=law),
         time="2 min",
         effects=effects,
-        physics={**scenes.COMPILED_READINGS, **physics},
+        physics=physics,
         atmosphere="air" if "reoxidation" in effects else "argon",
     )
     assert choose_kernel(scene) == (
@@ -217,7 +215,6 @@ def test_a_setting_of_an_effect_kernel_c_lacks_does_not_stop_it():
         scenes.CU_VOCE,
         time="2 min",
         mill={"friction_coefficient": "0.1", "impact_angle": "1 deg"},
-        physics=scenes.COMPILED_READINGS,
     )
     assert gate.unsupported(scene) is None
 

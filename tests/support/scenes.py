@@ -18,10 +18,6 @@ CU = species("Cu", "25 um")
 CU_NB = (species("Cu", "25 um", 0.7), species("Nb", "20 um", 0.3))
 NI_Y2O3 = (species("Ni", "25 um", 0.98), species("Y2O3", "5 um", 0.02))
 ALL_EFFECTS = tuple(EFFECTS)
-#: The readings kernel.c implements where the defaults are numpy's alone: the paper's
-#: equal halves and no particle-size floor (model/engine/compiled/gate.py); with a
-#: hardness law other than hall_petch, a scene kernel.c can run.
-COMPILED_READINGS = {"fragment_split": "halves", "min_crystallites": 0}
 CU_VOCE = species("Cu", "25 um", hardness_law="voce")
 #: A process control agent table ([scene.pca]) for scenes with effect `pca`.
 STEARIC_ACID = {"agent": "stearic-acid", "amount": "1 wt%"}

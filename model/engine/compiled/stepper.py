@@ -11,6 +11,7 @@ import numpy as np
 from model.engine.compiled import build
 from model.engine.compiled.gate import COUNTERS, HARDNESS_LAWS, READINGS, code
 from model.engine.population import MULTIPLICITY
+from model.physics import hardening
 from model.physics.collision import PLASTIC_COMPLIANCE_RATIO, hertz_compliance
 from model.physics.mills.speeds import caught_speed_atoms
 from model.processes.process_control_agent import ProcessControlAgent
@@ -46,12 +47,7 @@ MATERIAL_PARAMS = (
     "critical_j",
     "critical_strain",
     "dispersoid",
-    "cold_worked_hardness",
-    "cold_work_strain",
-    "hall_petch_coefficient",
-    "crystallite_size",
-    "steady_crystallite_size",
-    "refinement_strain",
+    *hardening.HARDNESS_LAWS["hall_petch"].parameters[1:],  # all but the initial hardness
 )
 
 
