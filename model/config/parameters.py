@@ -231,6 +231,12 @@ NUMERICS_FIELDS: dict[str, Field] = {
         "compiled",
         "numpy",
     ),
+    "species_shares": _choice(
+        "simulation particles per species at the start: by 'number' of real particles (one "
+        "common weight) or 'equal' shares (per-species weights)",
+        "number",
+        "equal",
+    ),
 }
 
 PHYSICS_FIELDS: dict[str, Field] = {
@@ -309,4 +315,9 @@ PHYSICS_DEFAULTS = {
 }
 
 # README, "Accuracy and cost"
-NUMERICS_DEFAULTS = {"particles": 4096, "catch_probability": 0.25, "kernel": "auto"}
+NUMERICS_DEFAULTS = {
+    "particles": 4096,
+    "catch_probability": 0.25,
+    "kernel": "auto",
+    "species_shares": "number",
+}

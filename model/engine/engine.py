@@ -32,17 +32,24 @@ from model.engine import outputs
 from model.engine.compiled.gate import ARRIVAL_TOLERANCE, unsupported
 from model.engine.compiled.stepper import CompiledStepper, failure, library
 from model.engine.context import StepContext
-from model.engine.population import Population, mix
+from model.engine.pairing import draw_m, uniform_pairs, weighted_pairs
+from model.engine.population import MULTIPLICITY, Population, mix
 from model.engine.streams import make_streams
 from model.physics.contact import centre_approach, deformed_zone_radius, trapping_weights
 from model.physics.geometry import fractured_shape, welded_shape
 from model.processes.base import Var
 from model.processes.common import radius
 
+#: The largest weight a species takes relative to the lightest ("equal" shares): beyond it a
+#: finer species keeps more than its share.  The lighter members of a group share its
+#: leader's collision, and the remainder of a leader's pieces is written in up to log2 of
+#: it particles (docs/model.md 3.5).
+MAX_MULTIPLICITY = 256.0
 #: Material properties held as per-species vectors (booleans as 0/1).
 SPECIES_PROPERTIES = tuple(MATERIAL_FIELDS)
-#: Population arrays the engine allocates itself (composition with two or more species).
-ENGINE_STATE = ("volume", "shape", "hardness", "composition")
+#: Population arrays the engine allocates itself (composition with two or more species,
+#: multiplicity where the species have weights of their own).
+ENGINE_STATE = ("volume", "shape", "hardness", "composition", MULTIPLICITY)
 
 
 class Engine:
@@ -76,11 +83,14 @@ class Engine:
     # --- set-up ------------------------------------------------------------------------
 
     def _initial_population(self) -> Population:
-        """Equal-weight particles, apportioned between species by number of real particles.
+        """Simulation particles apportioned between species by `numerics.species_shares`.
 
-        With a whole number of simulation particles per species and one common weight,
-        each species' initial particle volume is adjusted (by a relative 1/n_s at most)
-        so that the species masses are exactly the requested shares of the charge.
+        "number": one common weight, so each species takes particles in proportion to its
+        number of real particles.  "equal": each species a weight of its own, its
+        multiplicity (a power of two, the lightest 1) the nearest to an equal share of the
+        particles.  With a whole number of simulation particles per species, each species'
+        initial particle volume is adjusted (by a relative 1/n_s at most) so that the
+        species masses are exactly the requested shares of the charge.
         """
         scene = self.scene
         fractions = np.array([s.volume_fraction for s in scene.powder])
@@ -88,11 +98,15 @@ class Engine:
         mass = scene.mill.powder_charge * fractions * density / np.sum(fractions * density)
         volume = 4.0 / 3.0 * np.pi * np.array([s.particle_radius for s in scene.powder]) ** 3
         real = mass / (density * volume)
-        counts = _apportion(self.target, real / np.sum(real))
-        weight = float(np.sum(real) / self.target)
-        volume = mass / (density * weight * counts)
+        multiplicity = species_multiplicities(real, scene.numerics.species_shares)
+        units = real / multiplicity  # real particles in units of the lightest weight
+        counts = _apportion(self.target, units / np.sum(units))
+        weight = float(np.sum(units) / self.target)
+        volume = mass / (density * weight * multiplicity * counts)
         species = np.repeat(np.arange(self.species), counts)
         pop = Population(self.target, self.species, weight)
+        if np.any(multiplicity != 1.0):
+            pop.allocate(MULTIPLICITY, multiplicity[species], "engine")
         pop.allocate("volume", volume[species], "engine")
         pop.allocate("shape", np.array([s.shape_factor for s in scene.powder])[species], "engine")
         pop.allocate("hardness", self.props["hardness"][species], "engine")
@@ -114,6 +128,9 @@ class Engine:
     def coating_hardness(self) -> float:
         """Volume-weighted mean hardness of the powder: the hardness of the coating."""
         pop = self.pop
+        if MULTIPLICITY in pop:  # the powder each particle holds
+            held = pop[MULTIPLICITY] * pop.volume
+            return float(np.sum(held * pop["hardness"]) / np.sum(held))
         return float(np.sum(pop.volume * pop["hardness"]) / np.sum(pop.volume))
 
     def catch_rate(self, coating_hardness: float) -> float:
@@ -152,27 +169,45 @@ class Engine:
             t += dt
 
     def _step(self, t, p, coating_hardness, weights=None):
-        n = self.pop.n
+        pop = self.pop
+        n = pop.n
         draw = self.streams["impacts"].random(n)
+        # each particle's chance this step: p, or w p where trapping goes by cross section
+        chance = p if weights is None else p * weights
         if self.pairing:
-            index = np.arange(n)
-            partner = (int(self.streams["pairing"].integers(n)) - index) % n
-            if weights is not None:  # a pair is trapped together, at its members' mean chance
-                p = p * 0.5 * (weights + weights[partner])
-            caught = draw < p
-            firsts = np.flatnonzero((index < partner) & caught)
-            singles = np.flatnonzero((index == partner) & caught)
-            slots = np.concatenate((firsts, partner[firsts], singles))
-            key = np.concatenate((firsts, firsts, singles))  # pair members share their draws
-            pairs = len(firsts)
+            # all of multiplicity 1 (as mixtures often become): the equal-weight pairing
+            weighted = MULTIPLICITY in pop and np.max(pop[MULTIPLICITY]) > 1.0
+            multiplicity = pop[MULTIPLICITY] if weighted else None
+            m, padded = draw_m(multiplicity, n, self.streams["pairing"])
+            pairs = weighted_pairs(multiplicity, m, padded) if weighted else uniform_pairs(n, m)
+            # a pair is caught by its first member's draw; a lighter member of a group by
+            # its own: it meets a piece of the leader in a collision of its own
+            grouped = (multiplicity[pairs.first] > multiplicity[pairs.second]) if weighted else 0
+            keys = np.where(grouped, pairs.second, pairs.key)
+            # a pair is trapped together, at its members' mean chance
+            together = (
+                p if weights is None else p * 0.5 * (weights[pairs.first] + weights[pairs.second])
+            )
+            caught = draw[keys] < together
+            first, second, keys = pairs.first[caught], pairs.second[caught], keys[caught]
+            together = together[caught] if np.ndim(together) else together
+            singles = pairs.singles[draw[pairs.singles] < _at(chance, pairs.singles)]
+            pieces = leaders = np.zeros(0, dtype=int)
+            if weighted:
+                first, pieces, leaders = self._split_pieces(
+                    first, second, grouped[caught], pairs.leftover, draw < chance
+                )
+            slots = np.concatenate((first, second, singles, pieces))
+            key = np.concatenate((keys, keys, singles, leaders))  # a pair shares its draws
+            if weights is not None:  # the chance each caught particle was caught at
+                chance = np.concatenate((together, together, chance[singles], chance[leaders]))
+            count = len(first)
         else:
-            if weights is not None:
-                p = p * weights
-            slots = key = np.flatnonzero(draw < p)
-            pairs = 0
-        p_caught = p[key] if np.ndim(p) else p
-        ctx = StepContext(self, t, slots, pairs, key, draw[key] / p_caught, coating_hardness)
-        self.tally["impacts"] += self.pop.weight * len(slots)
+            slots = key = np.flatnonzero(draw < chance)
+            chance = _at(chance, key)
+            count = 0
+        ctx = StepContext(self, t, slots, count, key, draw[key] / chance, coating_hardness)
+        self.tally["impacts"] += pop.real_total(slots)
         self.steps += 1
         self.particle_impacts += len(slots)
         for process in self.processes:
@@ -183,6 +218,37 @@ class Engine:
         if self.pairing:
             self.pop.rescale(self.target, self._size_order)
 
+    def _split_pieces(self, first, second, grouped, leftover, caught):
+        """Split off each group leader the pieces this step's collisions take: one the size
+        of each caught lighter member's block (that pair's first), one for its units that
+        meet no one where its own draw catches them (a single).  The leader keeps the rest,
+        written as powers of two (its slot the highest; freed if nothing is left).  Returns
+        the pairs' first slots, the partnerless pieces and their leaders."""
+        pop = self.pop
+        leaders = first[grouped]
+        size = pop[MULTIPLICITY][second[grouped]].copy()
+        # the units a leader's own draw catches with no one to meet, as powers of two
+        alone = np.flatnonzero((leftover > 0) & caught)
+        lone, rest = _powers_of_two(alone, leftover[alone].astype(int))
+        first = first.copy()
+        first[grouped] = pop.duplicate(leaders)
+        pieces = pop.duplicate(lone)
+        multiplicity = pop[MULTIPLICITY]  # duplicate may have moved the arrays
+        multiplicity[first[grouped]] = size
+        multiplicity[pieces] = rest
+        np.subtract.at(multiplicity, leaders, size)
+        np.subtract.at(multiplicity, lone, rest)
+        for leader in np.unique(np.concatenate((leaders, alone))):
+            remaining = int(pop[MULTIPLICITY][leader])
+            if remaining == 0:
+                self._freed.append(np.array([leader]))
+                continue
+            copies, powers = _powers_of_two(np.array([leader]), np.array([remaining]))
+            pop[MULTIPLICITY][leader] = powers[0]
+            new = pop.duplicate(copies[1:])
+            pop[MULTIPLICITY][new] = powers[1:]
+        return first, pieces, lone
+
     def _trapping_weights(self, coating_hardness) -> np.ndarray:
         """physics.trapping = 'cross_section': each particle's chance of being trapped
         relative to the powder's (model.physics.contact.trapping_weights)."""
@@ -191,13 +257,27 @@ class Engine:
             mill.impact_velocity, mill.ball_radius, mill.ball_density, coating_hardness
         )
         major = radius(pop.volume) / np.cbrt(pop["shape"])
-        return trapping_weights(major, pop.volume, deformed_zone_radius(alpha0, mill.ball_radius))
+        # the powder each particle holds weighs its share of the catch rate
+        held = pop[MULTIPLICITY] * pop.volume if MULTIPLICITY in pop else pop.volume
+        return trapping_weights(major, held, deformed_zone_radius(alpha0, mill.ball_radius))
 
-    def _size_order(self) -> np.ndarray:
-        """Particles sorted by main species, then volume: neighbours to merge pairwise."""
+    def _size_order(self):
+        """Neighbours to merge pairwise: particles sorted by main species, then volume.
+
+        With multiplicities, one order per main species, the most numerous first (equal
+        shares among the species still found as the main one of particles), each sorted by
+        multiplicity, then volume (Population._merge_classes): the pieces a step splits off
+        pile up in the heavier species, not in the others."""
         pop = self.pop
         main = np.argmax(pop["composition"], axis=1) if "composition" in pop else np.zeros(pop.n)
-        return np.lexsort((pop.volume, main))
+        if MULTIPLICITY not in pop:
+            return np.lexsort((pop.volume, main))
+        counts = np.bincount(main, minlength=self.species)
+        return (
+            members[np.lexsort((pop.volume[members], pop[MULTIPLICITY][members]))]
+            for s in np.argsort(-counts, kind="stable")
+            if len(members := np.flatnonzero(main == s))
+        )
 
     def count(self, name: str, mask) -> None:
         self.counters[name] += int(np.count_nonzero(mask))
@@ -211,7 +291,7 @@ class Engine:
         pop = self.pop
         slots = ctx.slots[positions]
         parent = pop.take(slots)
-        self.tally["fractures"] += pop.weight * len(slots)
+        self.tally["fractures"] += pop.real_total(slots)
         parent_radius = radius(parent["volume"])
         _, shape = fractured_shape(parent_radius, parent["shape"], shares)
         pop.volume[slots] = (0.5 if shares is None else shares) * parent["volume"]
@@ -237,9 +317,9 @@ class Engine:
         pop = self.pop
         into, gone = ctx.slots[first], ctx.slots[second]
         a, b = pop.take(into), pop.take(gone)
-        encapsulations = int(np.count_nonzero(encapsulated))
-        self.tally["welds"] += pop.weight * (len(into) - encapsulations)
-        self.tally["encapsulations"] += pop.weight * encapsulations
+        # a pair's members are of one multiplicity
+        self.tally["welds"] += pop.real_total(into[~encapsulated])
+        self.tally["encapsulations"] += pop.real_total(into[encapsulated])
         self._merge_core(a, b, into)
         for process in self.processes:
             process.merge(ctx, a, b, into, encapsulated)
@@ -321,6 +401,21 @@ class Engine:
         return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
+def _powers_of_two(owners, amounts) -> tuple[np.ndarray, np.ndarray]:
+    """Each owner's amount as powers of two, highest first: (owner of each, its power)."""
+    owner, power = [], []
+    for who, amount in zip(owners.tolist(), amounts.tolist(), strict=True):
+        bits = [1 << bit for bit in range(amount.bit_length() - 1, -1, -1) if amount >> bit & 1]
+        owner += [who] * len(bits)
+        power += bits
+    return np.array(owner, dtype=int), np.array(power, dtype=float)
+
+
+def _at(chance, index):
+    """The chances at `index` of an array of chances; a common chance as it is."""
+    return chance[index] if np.ndim(chance) else chance
+
+
 def _apportion(total: int, fractions) -> np.ndarray:
     """Whole numbers of simulation particles per species, proportional to `fractions`, each at least 1."""
     raw = np.asarray(fractions) * total
@@ -331,6 +426,17 @@ def _apportion(total: int, fractions) -> np.ndarray:
     for i in range(total - counts.sum()):
         counts[order[i % len(order)]] += 1
     return counts
+
+
+def species_multiplicities(real, shares: str) -> np.ndarray:
+    """Each species' multiplicity: 1 for all with shares by "number"; for "equal" shares, the
+    weight an equal share would give it (real particles over N / species) relative to the
+    lightest, rounded to a power of two (pieces of a heavier particle must fit lighter ones
+    exactly, model/engine/pairing.py) and at most MAX_MULTIPLICITY."""
+    real = np.asarray(real, dtype=float)
+    if shares == "number" or len(real) == 1:
+        return np.ones(len(real))
+    return np.minimum(2.0 ** np.round(np.log2(real / np.min(real))), MAX_MULTIPLICITY)
 
 
 _warned = False

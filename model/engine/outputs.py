@@ -7,7 +7,7 @@ from model.physics.mills.charge import ball_mass
 from model.physics.mills.speeds import caught_speed_atoms, mean_square_speed_factor, reduced_mass
 from model.processes.base import Var
 from model.processes.common import radius
-from model.processes.weighted import weighted_mean, weighted_quantiles
+from model.processes.weighted import Sorted, weighted_mean, weighted_quantiles
 
 #: Fixed log-spaced diameter bins, 10 per decade from 10 nm to 10 mm, so that the size
 #: distributions of all scenes of a campaign share one coordinate.
@@ -60,6 +60,11 @@ def core_outputs(engine) -> dict[str, Var]:
     if engine.species > 1:
         outputs["composite_fraction"] = Var(
             ("time",), "1", "volume fraction of powder in particles of two or more species"
+        )
+        outputs["species_d50"] = Var(
+            ("time", "species"),
+            "m",
+            "median diameter of the particles holding each species, weighted by its volume",
         )
     return outputs
 
@@ -133,9 +138,8 @@ def record_core(engine, out, k) -> None:
     pop = engine.pop
     held = pop.held_volume()
     diameter = 2.0 * radius(pop.volume)
-    out["d10"][k], out["d50"][k], out["d90"][k] = weighted_quantiles(
-        diameter, held, [0.1, 0.5, 0.9]
-    )
+    sizes = Sorted(diameter, held)  # one sort: size quantiles and distribution
+    out["d10"][k], out["d50"][k], out["d90"][k] = sizes.quantiles([0.1, 0.5, 0.9])
     minor, major = semi_axes(diameter / 2.0, pop["shape"])
     out["flake_diameter_d50"][k] = weighted_quantiles(2.0 * major, held, [0.5])[0]
     out["flake_thickness_d50"][k] = weighted_quantiles(2.0 * minor, held, [0.5])[0]
@@ -145,19 +149,22 @@ def record_core(engine, out, k) -> None:
         hardness, held, [0.1, 0.5, 0.9]
     )
     out["shape_factor_mean"][k] = weighted_mean(pop["shape"], held)
-    out["particles_per_kg"][k] = pop.weight * pop.n / engine.scene.mill.powder_charge
+    out["particles_per_kg"][k] = pop.real_count() / engine.scene.mill.powder_charge
     out["mass"][k] = species_mass(engine)
     # Every particle is counted: those outside the bins in the two overflow fractions.
-    total = np.sum(held)
-    histogram, _ = np.histogram(diameter, bins=SIZE_BIN_EDGES, weights=held)
+    histogram, below, above = sizes.histogram(SIZE_BIN_EDGES)
+    total = sizes.cumulative[-1]
     out["size_distribution"][k] = histogram / total
-    out["size_fraction_below_bins"][k] = np.sum(held[diameter < SIZE_BIN_EDGES[0]]) / total
-    out["size_fraction_above_bins"][k] = np.sum(held[diameter > SIZE_BIN_EDGES[-1]]) / total
+    out["size_fraction_below_bins"][k] = below / total
+    out["size_fraction_above_bins"][k] = above / total
     out["impacts_per_particle"][k] = engine.impacts_per_particle
     out["impact_interval"][k] = 1.0 / engine.catch_rate(engine.coating_hardness())
     if engine.species > 1:
-        mixed = np.max(pop["composition"], axis=1) < 1.0 - 1e-12
+        composition = pop["composition"]
+        mixed = np.max(composition, axis=1) < 1.0 - 1e-12
         out["composite_fraction"][k] = np.sum(held[mixed]) / np.sum(held)
+        for s in range(engine.species):  # the diameters' one sort serves each species too
+            out["species_d50"][k, s] = sizes.quantiles_by(held * composition[:, s], [0.5])[0]
 
 
 def coordinates(engine, times) -> dict:

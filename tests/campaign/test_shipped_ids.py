@@ -16,47 +16,48 @@ from sweep.campaign import load_campaign
 
 ROOT = Path(__file__).resolve().parents[2]
 
-#: Computed at MODEL_VERSION below (0.4.0: milled powder, issue 13).
-PINNED_VERSION = "0.4.0"
+#: Computed at MODEL_VERSION below (0.6.1: issue 13's physics on the compiled kernel, the
+#: agent's film counting multiplicities).
+PINNED_VERSION = "0.6.1"
 #: In the order `masweep expand` lists the scenes; whitespace-separated.
 IDS = {
     "campaigns/al-pca.toml": """
-        c1fd32ce2273dfe6 116179263100ec71 529df3a2ec65e568 bbb46b3c95904718
+        043c6c7f5bb4847a 97905ac7aa788dce c173900dc8edb0d2 b2e207792dfd97e9
     """.split(),
     "campaigns/cu-nb-attritor.toml": """
-        30150cb504b9d4bf f1569394de51b24e 21e432f6691cfa46
+        712dcd6608162e66 ec39e760d33c0558 b6d87a9f49e39a09
     """.split(),
     "campaigns/cu-spex.toml": """
-        a4b1b775187271e8 c8ac6d6c02af442b e0f388d8b6d98f4a e1a7e0b41832eef4 6403caf64443062f
-        3dfce5acf0a80f05 371e357328cc120a 0524cc073a5b35df 54dd9c796c2b5f7b bc6825ce55f20f8f
-        8a595d7b7ca680bc 4934bf102124ff8c 6404f7c565db0a68 763df313eea69a80 3a2568dbe1a9bdaa
-        eca4d0fccdabe106 ac3d95a941319284 b79c3e2022e53f86 d247afaae7724487 88a012f896295e20
-        0a532dd5738df1bd cca90c156709f4a1 966fb0e809d36ae8 1e99dbc8f6d49327 25470da02b3dbedf
-        84d9907f697b6be4 ccb7a76b991d36aa 5ed2990d979c8c5d 5aa37c513972b684 70396ea7bf90f4cc
-        c93ff4c6ecb0a62c 25e63ff180aee3ca 5bb30dce602bdbc3 453372006798d121 dfe15b8acbd5bfab
-        e3be5fe2c876f2c2 8d4eef9d8bb35abc 8ebb23b39972e677 fbd1929952c9af8e a5b62bdad0265882
-        caa97cf5b3e5b59e b48739c73013ce6b ece10bca39e673b0 cc0d42d15adde1f6 5c9e8f1380f48e84
-        c4666847adfd4735 c76a7ee68a40170c 387d51fd03441d7c caaed7f71d6c298d 2bab9047b5ad4ac1
-        7b960bbbf4731f1a 37dbe6278cf80936 f0da394beb7e46b9 27733c7dc2f8721c cc14f901fc3593d5
-        0b77cab8555d5a6a f0fd00a3ce4f7629 4bfb1d6e21235a85 47d862143d136f36 4f49c06dd755e6c5
-        f75f871ce291fb5c 507492d5240931d5 51c8f746d560c2e0 285a66bfccf35e6d c56e2dc1c5cea08e
-        50303541d48d787c 9786fe87eef596b2 d13582ca33c8de1a c2afafe63632ab39 f4e94425cd03ad1a
-        688d62f7c29d7805 c397ddfe5561839b
+        7c5009e653f4efd1 d554710d8547f443 181ed09aac443837 1b3f138d1ea21044 57158c034361ab76
+        99267de49c2b8830 bbf4d6e529501ee0 9a15e33002499369 104a7904d55de0dc ce08bdc32335b700
+        509f6c2a2bcdbbea a191c3779374abdf f423628b6d564d52 660b8f3ee4e2e698 187d97abf6ed579a
+        f8cac2d25f59450a 6b380730d33cdbfe acb207701552c574 8eacfa8300e0553c 78894758279b1032
+        8af2e14918611387 4f6f82d27d2bed66 ac7461738f8c9b95 2580e6c06f02827e 29bf08b02820eed1
+        a7c540b18865bfe0 472e6fe5988ac564 d2a576947e99adb1 5d7326f0649635af fb081776076e746d
+        bb08a0b08307e2c1 8711d698cd1544c1 5bd9838c9bb81062 7bbdc922ba0a2bfd 616eacd16eab9b03
+        06597bf35e859f42 59c821de71da7f2f 99c1594bd2d28530 c7b6fbc2029a8a0d f2fba6a9a44cd14d
+        edc53bc319118507 a4ee2007a3c88b69 4d1a53d13a32e8f8 46ef76b6df89d6d8 3a782cac34d99372
+        612c59b2638db064 a61490d3b91ad3bd 0e6703996810bd34 62314f9a05e24f7c 2d78423b121e7dc5
+        3823898ceb1faac1 5040fb8391e9d16f 0b816efa16a6cd98 3ebb751defcc890d 2cee05fa14c90425
+        b9957fc90d1b0229 a2d7f0c5aa92a3b7 a6538d9535605ee1 5b5dcb3f51e4dbaf 2f67bce50c49bfd4
+        d913e674e23b52c1 2ae40b67e0141e40 4b79978335ee1883 79cc4b58dc262b0d f42759a216eff287
+        fa14c665a5b549ec d4d49bb22fe990d8 5f6324775aa53cd7 ca16298ccbe0b62e b2109fee8f651fdb
+        7e63eacd5891f03a 2144cd62870547cc
     """.split(),
     "campaigns/hardening-only.toml": """
-        18514369a5d0f4d9 2cf64b11c0df7c8f 36b6b335c10e3115 fd70cbf9d3dd89a3 e116eccc2866cb7a
-        833295e6bd3d6259 56fb58f2f49bf6d8 e8fac1db00ab575e 32f37f0a9f8f9941
+        6963f4c41bf5cb2e 06d70812bc342d27 a5db3b8c9b42bdb5 1457ea55fb71bfa7 a3a8e6fc65fbee49
+        744358cc69a0ee93 ae9b65ae174e2a39 d16c0a5320083dea 8af0b6e0cbef913f
     """.split(),
     "campaigns/ni-y2o3-ods.toml": """
-        339c3a44f068442d 8df725d59cc9802d 0a23edd1d9e3fc74 481afd9cc695d1f2 da7fe400166c9ad1
-        21ee742ad0d56720
+        2a4e656d97f904a9 f06be1753e96c045 70ae0511eae8eeb4 736e88c3d10851f3 28968d48a3ae68fd
+        d31f7915aa0eb977
     """.split(),
     "campaigns/planetary-balls.toml": """
-        91dd7a43af7dfc34 5b7e19d15698266c 14759e94e7584454 149c810d5c0abfde 86ff678ba2516772
-        5bc2b13a22dd659a 382a13f2596bee07 a277926bcc3aed02 88f584e32c589e72
+        a73c4cb032b4c12e 3b83b2ce2e9a80ea 66bd359a3a6b6ef5 0c056c9cd40d51d0 4296f007278a337b
+        8489a0022bf47576 79ae6b3efe0f4537 01d03682e0b52cf0 6f85bece960dc0bb
     """.split(),
     "campaigns/smoke.toml": """
-        b6323436aee4b288 f160bfbda0bd61ee 7cd170b3a05123ea 951aac124f7c0cf0
+        901500189b96aeda f21d750ed1f354a9 a29647480b63f5bc 056fe8facb1dda8e
     """.split(),
 }
 

@@ -10,6 +10,7 @@ table, whether kernel.c implements it.  Until then `unsupported` sends it to num
 import dataclasses
 import re
 import warnings
+from pathlib import Path
 
 import pytest
 from support import scenes
@@ -23,7 +24,6 @@ from model.config.parameters import (
     SPECIES_FIELDS,
     Field,
 )
-from model.config.scene import DEFAULT_EFFECTS
 from model.effects import EFFECTS
 from model.engine import Engine
 from model.engine.compiled import build, gate, stepper
@@ -31,7 +31,9 @@ from model.engine.compiled.build import SOURCE
 from model.engine.engine import choose_kernel
 from model.physics import geometry, hardening
 from model.physics.hardening import HARDNESS_LAWS, HardnessLaw
+from sweep.campaign import load_campaign
 
+CAMPAIGNS = Path(__file__).resolve().parents[2] / "campaigns"
 GROUPS = {"mill": MILL_FIELDS, "powder": SPECIES_FIELDS, "numerics": NUMERICS_FIELDS}
 
 
@@ -76,17 +78,7 @@ def test_the_gate_lists_nothing_the_model_does_not_know():
 
 def test_a_setting_kernel_c_does_not_take_belongs_to_an_effect_it_does_not_implement():
     for setting, taken in gate.SETTINGS.items():
-        assert taken is True or callable(taken) or gate.EFFECTS[taken] is False, setting
-
-
-def test_a_setting_kernel_c_takes_only_at_some_values_sends_the_others_to_numpy():
-    def cu(effects=DEFAULT_EFFECTS, **physics):
-        halves = {"fragment_split": "halves", **physics}
-        return scenes.scene(scenes.CU_VOCE, time="2 min", effects=effects, physics=halves)
-
-    assert gate.unsupported(cu()) == "it does not take physics.min_crystallites = 5.0"
-    assert gate.unsupported(cu(min_crystallites=0)) is None
-    assert gate.unsupported(cu(["deformation", "welding"])) is None  # the floor stops fractures
+        assert taken is True or gate.EFFECTS[taken] is False, setting
 
 
 # --- something new: a gap, and run on numpy until the table says otherwise ------------------
@@ -124,7 +116,7 @@ def test_a_new_reading_is_a_gap_and_runs_on_numpy(monkeypatch):
     scene = scenes.scene(
         scenes.CU_VOCE,
         time="2 min",
-        physics={**scenes.COMPILED_READINGS, "exposure": "never_covered"},
+        physics={"exposure": "never_covered"},
     )
     engine, ds = run_without_warnings(scene)
     assert ds.attrs["kernel"] == "numpy"
@@ -135,22 +127,33 @@ def test_a_new_number_of_the_physics_is_a_gap_and_runs_on_numpy(monkeypatch):
     monkeypatch.setitem(PHYSICS_FIELDS, "new_constant", Field("1", "test only", minimum=0.0))
     monkeypatch.setitem(PHYSICS_DEFAULTS, "new_constant", 1.0)
     assert gaps() == ["physics.new_constant"]
-    scene = scenes.scene(scenes.CU_VOCE, time="2 min", physics=scenes.COMPILED_READINGS)
+    scene = scenes.scene(scenes.CU_VOCE, time="2 min")
     _, ds = run_without_warnings(scene)
     assert ds.attrs["kernel_reason"] == (
         "kernel.c cannot run this scene: it does not know physics.new_constant"
     )
 
 
+FIVE = ["deformation", "hardening", "welding", "fracture", "lamellae"]
+
+
+def _with_requirements(effect: str) -> list[str]:
+    """`effect` with what it requires (lamellae, reoxidation, pca, dispersoids: a weld
+    mechanism)."""
+    needs = ["welding"] if effect in ("lamellae", "reoxidation", "pca", "dispersoids") else []
+    return list(dict.fromkeys(["deformation", *needs, effect]))
+
+
 # --- what the table says, the gate does ------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", [name for name, on in gate.EFFECTS.items() if not on])
-def test_an_effect_kernel_c_lacks_runs_on_numpy_with_the_reason(name):
+@pytest.mark.parametrize("name", [name for name in gate.EFFECTS if name != "deformation"])
+def test_an_effect_kernel_c_lacks_runs_on_numpy_with_the_reason(name, monkeypatch):
+    monkeypatch.setitem(gate.EFFECTS, name, False)
     scene = scenes.scene(
         species("Y2O3" if name == "dispersoids" else "Cu", "25 um"),  # one dispersoid species
         time="2 min",
-        effects=["deformation", "welding", name],
+        effects=_with_requirements(name),
         atmosphere="air" if name == "reoxidation" else "argon",
     )
     assert choose_kernel(scene) == (
@@ -159,22 +162,23 @@ def test_an_effect_kernel_c_lacks_runs_on_numpy_with_the_reason(name):
     )
 
 
-def test_two_species_run_on_numpy_with_the_reason():
-    scene = scenes.scene(*scenes.CU_NB, time="2 min")
-    assert choose_kernel(scene) == (
-        "numpy",
-        "kernel.c cannot run this scene: it handles one species",
+def test_a_law_kernel_c_lacks_runs_on_numpy_with_the_reason(monkeypatch):
+    monkeypatch.setitem(gate.HARDNESS_LAWS, "voce", False)
+    cu, nb = (dict(s, hardness_law="voce") for s in scenes.CU_NB)
+    scene = scenes.scene(cu, nb, time="2 min")
+    assert choose_kernel(scene)[1] == (
+        "kernel.c cannot run this scene: it does not implement hardness law 'voce'"
     )
+
+
+def test_any_number_of_species_runs_compiled():
+    three = (species("Cu", "25 um", 0.6), species("Nb", "20 um", 0.3), species("Y2O3", "5 um", 0.1))
+    for powder in (scenes.CU_NB, scenes.NI_Y2O3, three):
+        assert choose_kernel(scenes.scene(*powder, time="2 min"))[0] == "compiled"
 
 
 #: Every effect kernel.c implements (the gate's table).
 KERNEL_EFFECTS = [name for name, on in gate.EFFECTS.items() if on]
-
-
-def _with_requirements(effect: str) -> list[str]:
-    """`effect` with what it requires (lamellae: a weld mechanism)."""
-    needs = ["welding"] if effect == "lamellae" else []
-    return list(dict.fromkeys(["deformation", *needs, effect]))
 
 
 #: (effects, hardness law, physics) for each entry the table marks implemented.
@@ -193,10 +197,11 @@ IMPLEMENTED = (
 @pytest.mark.parametrize(("effects", "law", "physics"), IMPLEMENTED, ids=str)
 def test_what_the_table_marks_implemented_runs_compiled(effects, law, physics):
     scene = scenes.scene(
-        species("Cu", "25 um", hardness_law=law),
+        species("Y2O3" if "dispersoids" in effects else "Cu", "25 um", hardness_law=law),
         time="2 min",
         effects=effects,
-        physics={**scenes.COMPILED_READINGS, **physics},
+        physics=physics,
+        atmosphere="air" if "reoxidation" in effects else "argon",
     )
     assert choose_kernel(scene) == (
         "compiled",
@@ -210,7 +215,6 @@ def test_a_setting_of_an_effect_kernel_c_lacks_does_not_stop_it():
         scenes.CU_VOCE,
         time="2 min",
         mill={"friction_coefficient": "0.1", "impact_angle": "1 deg"},
-        physics=scenes.COMPILED_READINGS,
     )
     assert gate.unsupported(scene) is None
 
@@ -252,8 +256,14 @@ def test_the_shared_constants_are_part_of_the_build_and_its_cache_key(monkeypatc
 
 
 def test_the_kernel_raises_the_counters_of_the_processes_it_implements():
-    engine = Engine(scenes.scene(time="2 min", effects=KERNEL_EFFECTS))
-    # all but the particle-size floor's, which stops fractures only in scenes kernel.c
-    # does not run (physics.min_crystallites above 0)
-    assert set(engine.counters) - set(gate.COUNTERS) == {"validity_particle_size_floor"}
-    assert set(gate.COUNTERS) <= set(engine.counters)
+    scene = scenes.scene(*scenes.NI_Y2O3, time="2 min", effects=KERNEL_EFFECTS, atmosphere="air")
+    assert set(gate.COUNTERS) == set(Engine(scene).counters)
+
+
+# --- the shipped campaigns -------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("path", sorted(CAMPAIGNS.glob("*.toml")), ids=lambda p: p.stem)
+def test_every_scene_of_every_shipped_campaign_runs_compiled(path):
+    reasons = {entry.id: gate.unsupported(entry.scene) for entry in load_campaign(path).scenes}
+    assert reasons and {scene_id: r for scene_id, r in reasons.items() if r is not None} == {}

@@ -18,29 +18,30 @@ The constants kernel.c shares with Python come from here as well: `kernel_defini
 the -D flags build.py compiles it with.
 """
 
+from model.physics.collision import TANGENT_FLOOR
+from model.physics.fracture import SMALLEST_SHARE
 from model.physics.geometry import SHAPE_FACTOR_FLOOR, SPHERE_SERIES_BELOW
 from model.physics.hardening import VOCE_DECAY_LIMIT
+from model.physics.welding import EXPOSED_ROUNDING
+from model.processes.layer_counting import PURE_SHARE
 
-#: Species in a scene.
-SPECIES = 1
-
-#: Effects: True where kernel.c implements them.
+#: Effects: True where kernel.c implements them (for any number of species).
 EFFECTS = {
     "deformation": True,
     "hardening": True,
     "welding": True,
     "fracture": True,
-    "lamellae": False,  # kernel.c counts layers but not their interdiffusion floor
-    "encapsulation": False,
-    "reoxidation": False,
-    "dispersoids": False,
-    "impact_angle": False,
-    "pca": False,
+    "lamellae": True,
+    "encapsulation": True,
+    "reoxidation": True,
+    "dispersoids": True,
+    "impact_angle": True,
+    "pca": True,
 }
 
 #: Hardness laws (model.physics.hardening.HARDNESS_LAWS): True where kernel.c implements
 #: them; kernel.c's LAW_<NAME> codes follow this order.
-HARDNESS_LAWS = {"ludwik": True, "voce": True, "constant": True, "hall_petch": False}
+HARDNESS_LAWS = {"ludwik": True, "voce": True, "constant": True, "hall_petch": True}
 
 #: The choices of [scene.physics], each value True where kernel.c implements it.  Its
 #: EXPOSURE_<VALUE> codes follow the order of `exposure`.
@@ -50,14 +51,14 @@ READINGS = {
     "compliance": {"appendix": True, "printed": True},
     "weld_region": {"plastic_zone": True, "particle": True},
     "fracture_clock": {"since_formation": True, "since_fracture": True},
-    "fragment_split": {"beta": False, "halves": True},
-    "trapping": {"uniform": True, "cross_section": False},
+    "fragment_split": {"beta": True, "halves": True},
+    "trapping": {"uniform": True, "cross_section": True},
 }
 
 #: Every other setting of a scene, as group.field: True where the compiled path takes its
 #: value (a field of kernel.c's Params, or set up in Python as for numpy); otherwise the one
 #: effect that reads it, an effect kernel.c does not implement, so that the setting cannot
-#: matter to a scene kernel.c runs; or a test of the scene, true where kernel.c can run it.
+#: matter to a scene kernel.c runs.
 SETTINGS = {
     **{
         f"mill.{name}": True
@@ -95,9 +96,9 @@ SETTINGS = {
             "impact_share",
         )
     },
-    "mill.friction_coefficient": "impact_angle",
-    "mill.impact_angle_distribution": "impact_angle",
-    "mill.impact_angle": "impact_angle",
+    "mill.friction_coefficient": True,
+    "mill.impact_angle_distribution": True,
+    "mill.impact_angle": True,
     **{
         f"powder.{name}": True
         for name in (
@@ -123,22 +124,20 @@ SETTINGS = {
             "fracture_strain",
             "fracture_toughness",
             "ductile",
+            "dispersoid",
         )
     },
-    "powder.dispersoid": "dispersoids",
     "physics.matching_constant": True,
     "physics.max_impact_strain": True,
     "physics.dynamic_strain_rate_limit": True,
-    "physics.encapsulation_hardness_ratio": "encapsulation",
-    "physics.oxide_coverage_time": "reoxidation",
-    "physics.interdiffusion_thickness": "lamellae",
-    # kernel.c has no particle-size floor: it runs a scene only where the floor cannot act
-    "physics.min_crystallites": lambda scene: (
-        scene.physics.min_crystallites == 0 or not scene.has("fracture")
-    ),
+    "physics.encapsulation_hardness_ratio": True,
+    "physics.oxide_coverage_time": True,
+    "physics.interdiffusion_thickness": True,
+    "physics.min_crystallites": True,
     "numerics.particles": True,
     "numerics.catch_probability": True,
     "numerics.kernel": True,
+    "numerics.species_shares": True,
 }
 
 #: The validity counters kernel.c raises, in the order of its Tally.counters, with the
@@ -151,6 +150,12 @@ COUNTERS = {
     "validity_dynamic_fracture_regime": "C_DYNAMIC",
     "validity_shape_factor_floor": "C_FLOOR",
     "validity_below_comminution_limit": "C_COMMINUTION",
+    "validity_oxide_coverage_saturated": "C_OXIDE_SATURATED",
+    "validity_oxide_exceeds_exposure": "C_OXIDE_EXCEEDS",
+    "validity_weld_blocked_by_dispersoids": "C_BLOCKED",
+    "validity_particle_size_floor": "C_SIZE_FLOOR",
+    "validity_lamellae_interdiffused": "C_INTERDIFFUSED",
+    "validity_pca_spread_thin": "C_PCA_THIN",
 }
 
 #: Where a Python step ends on an output time (Engine._advance) and kernel.c's does too.
@@ -159,8 +164,6 @@ ARRIVAL_TOLERANCE = 1e-12
 
 def unsupported(scene) -> str | None:
     """Why kernel.c cannot run `scene` (None: it can)."""
-    if len(scene.powder) != SPECIES:
-        return "it handles one species"
     for name in scene.effects:
         if not EFFECTS.get(name, False):
             return f"it does not implement effect {name!r}"
@@ -178,10 +181,7 @@ def unsupported(scene) -> str | None:
             taken = SETTINGS.get(f"{group}.{name}")
             if taken is None:
                 return f"it does not know {group}.{name}"
-            if callable(taken):
-                if not taken(scene):
-                    return f"it does not take {group}.{name} = {values[name]!r}"
-            elif taken is not True and scene.has(taken):
+            if taken is not True and scene.has(taken):
                 return f"it does not take {group}.{name}"
     return None
 
@@ -197,6 +197,10 @@ def kernel_definitions() -> tuple[str, ...]:
         "SHAPE_FACTOR_FLOOR": SHAPE_FACTOR_FLOOR,
         "SPHERE_SERIES_BELOW": SPHERE_SERIES_BELOW,
         "VOCE_DECAY_LIMIT": VOCE_DECAY_LIMIT,
+        "TANGENT_FLOOR": TANGENT_FLOOR,
+        "SMALLEST_SHARE": SMALLEST_SHARE,
+        "PURE_SHARE": PURE_SHARE,
+        "EXPOSED_ROUNDING": EXPOSED_ROUNDING,
         "ARRIVAL_TOLERANCE": ARRIVAL_TOLERANCE,
         **{f"LAW_{law.upper()}": code(HARDNESS_LAWS, law) for law in HARDNESS_LAWS},
         **{
