@@ -118,9 +118,10 @@ class Evaluations:
             run = self._stored(wanted[scene_id])
             if run is not None:
                 runs[scene_id] = run
-                if scene_id not in self.computed:
+                again = scene_id in self.computed  # computed earlier by this command
+                if not again:
                     self.reused.add(scene_id)
-                self.observer.finished(reused=True)
+                self.observer.finished(reused=not again)
         todo = [scene_id for scene_id in wanted if scene_id not in runs]
         if todo:
             self.store.log(f"evaluations: {len(todo)} scenes to run")

@@ -1,0 +1,38 @@
+"""What the evaluations call reused: a run stored by an earlier command, not one this command
+computed and is asked for again (the progress bar and the final line must agree)."""
+
+from support.calibration import write_campaign
+
+from sweep.campaign import load_campaign
+from sweep.evaluations import Evaluations, Observer
+from sweep.execute import open_executor
+
+
+class Recorder(Observer):
+    def __init__(self):
+        self.reused = []
+
+    def finished(self, reused: bool) -> None:
+        self.reused.append(reused)
+
+
+def _evaluate(campaign, folder, times):
+    recorder = Recorder()
+    with open_executor("synchronous", None) as executor:
+        evaluations = Evaluations(campaign, folder, executor, observer=recorder)
+        with evaluations.lock():
+            scene = evaluations.scene({"powder.Cu.fracture_strain": 0.12})
+            for _ in range(times):
+                evaluations.run([scene])
+    return evaluations, recorder
+
+
+def test_a_run_asked_for_again_is_not_reused_but_one_stored_before_is(tmp_path):
+    campaign = load_campaign(write_campaign(tmp_path, milling_time="30 min", particles=64))
+    folder = tmp_path / "out"
+    first, bar = _evaluate(campaign, folder, times=2)
+    assert len(first.computed) == 1 and not first.reused
+    assert bar.reused == [False, False]
+    second, bar = _evaluate(campaign, folder, times=1)
+    assert not second.computed and len(second.reused) == 1
+    assert bar.reused == [True]
