@@ -7,6 +7,11 @@ from model.processes.base import Counter, Process, Var
 from model.processes.common import radius
 from model.processes.weighted import weighted_mean
 
+#: Layers above their bound by less than this (relative) are at it: a weld of two particles
+#: whose layers were capped makes layers equal to the composite's bound but for rounding
+#: (its minor axis is the sum of theirs, docs/model.md 6.2), and rounding must not decide
+#: whether they count as reaching it again.
+LAYER_ROUNDING = 1e-9
 #: A particle whose largest species share is below this is a composite (to rounding).
 PURE_SHARE = 1.0 - 1e-12
 #: Share of the powder alloyed at which a scene's `alloying_time` is read.
@@ -68,7 +73,7 @@ class LayerCounting(Process):
         pop = self.engine.pop
         minor, _ = semi_axes(radius(pop.volume[slots]), pop["shape"][slots])
         most = np.maximum(2.0 * minor / self.floor, 1.0)
-        reached = pop["layers"][slots] > most
+        reached = pop["layers"][slots] > most * (1.0 + LAYER_ROUNDING)
         self.engine.count("validity_lamellae_interdiffused", reached)
         pop["layers"][slots] = np.minimum(pop["layers"][slots], most)
         if "composition" in pop:

@@ -16,48 +16,48 @@ from sweep.campaign import load_campaign
 
 ROOT = Path(__file__).resolve().parents[2]
 
-#: Computed at MODEL_VERSION below (0.6.1: issue 13's physics on the compiled kernel, the
-#: agent's film counting multiplicities).
-PINNED_VERSION = "0.6.1"
+#: Computed at MODEL_VERSION below (0.6.2: layers at their bound to rounding no longer
+#: count as reaching it again).
+PINNED_VERSION = "0.6.2"
 #: In the order `masweep expand` lists the scenes; whitespace-separated.
 IDS = {
     "campaigns/al-pca.toml": """
-        043c6c7f5bb4847a 97905ac7aa788dce c173900dc8edb0d2 b2e207792dfd97e9
+        25f3b429923cdbc3 daaa24a4d4f24dbf 8a1f542eed83997a 577bece4e08a48d2
     """.split(),
     "campaigns/cu-nb-attritor.toml": """
-        712dcd6608162e66 ec39e760d33c0558 b6d87a9f49e39a09
+        0124272f8f36af29 e6f8345a72f1591a 69cbed159221392b
     """.split(),
     "campaigns/cu-spex.toml": """
-        7c5009e653f4efd1 d554710d8547f443 181ed09aac443837 1b3f138d1ea21044 57158c034361ab76
-        99267de49c2b8830 bbf4d6e529501ee0 9a15e33002499369 104a7904d55de0dc ce08bdc32335b700
-        509f6c2a2bcdbbea a191c3779374abdf f423628b6d564d52 660b8f3ee4e2e698 187d97abf6ed579a
-        f8cac2d25f59450a 6b380730d33cdbfe acb207701552c574 8eacfa8300e0553c 78894758279b1032
-        8af2e14918611387 4f6f82d27d2bed66 ac7461738f8c9b95 2580e6c06f02827e 29bf08b02820eed1
-        a7c540b18865bfe0 472e6fe5988ac564 d2a576947e99adb1 5d7326f0649635af fb081776076e746d
-        bb08a0b08307e2c1 8711d698cd1544c1 5bd9838c9bb81062 7bbdc922ba0a2bfd 616eacd16eab9b03
-        06597bf35e859f42 59c821de71da7f2f 99c1594bd2d28530 c7b6fbc2029a8a0d f2fba6a9a44cd14d
-        edc53bc319118507 a4ee2007a3c88b69 4d1a53d13a32e8f8 46ef76b6df89d6d8 3a782cac34d99372
-        612c59b2638db064 a61490d3b91ad3bd 0e6703996810bd34 62314f9a05e24f7c 2d78423b121e7dc5
-        3823898ceb1faac1 5040fb8391e9d16f 0b816efa16a6cd98 3ebb751defcc890d 2cee05fa14c90425
-        b9957fc90d1b0229 a2d7f0c5aa92a3b7 a6538d9535605ee1 5b5dcb3f51e4dbaf 2f67bce50c49bfd4
-        d913e674e23b52c1 2ae40b67e0141e40 4b79978335ee1883 79cc4b58dc262b0d f42759a216eff287
-        fa14c665a5b549ec d4d49bb22fe990d8 5f6324775aa53cd7 ca16298ccbe0b62e b2109fee8f651fdb
-        7e63eacd5891f03a 2144cd62870547cc
+        124264f39be106e5 2f547aa980263e28 1d3f9513eb05521d 210a99d0dd3de217 3e414ecf49457caf
+        e689c7a8f902d6c8 7040139513fc5442 b2df6d9e2dc9e7cd c20eb98f857dbb40 07bd623adf7200a3
+        06487b89dcc1c0b0 46ee92c16f07537c 4a06a1cae18af11b 412dc10f9b05c912 81107e877c5e1f81
+        6e10b69bcf3d0f9b 531a9f798549de6d 0d94a7f02042f592 02ab8639b0d0292f 28691a184b1c8626
+        cb7e72ce56491d0e aa6f606fb0574ea7 9707c65990b5b265 2d8ad25d96d7ba7a e7814f75185f2e04
+        accb5314238c425d 45148e2cded89a3c 383e3eee63592b56 358d5ca4662e126f 4363dea76c7bb6ab
+        e2f900021e9ba080 191af54e373aff86 e352920cb262f13b 39e87f0b4ab68ce4 81cd88e9344cf60b
+        a351b9067b3f39de 4d6f482c84dc0192 91016536f448c8b0 6c9fd8d58b9c5a97 3e7d18cfd34e3b8b
+        57ca8d10a6dccef2 48087ab027be4fca fc64e663def79f06 cb13647d10394b5b b52164c708ea9072
+        0dc6dec3c22cca22 41e8cfacea4ef89a 7048785b2349b48c c066eabffa92e9fa 05bf1c209fec4844
+        63130d442306d2c4 ee5801d9496469dc d66975b5a9784ba7 9a020618d79223a7 44ae7beb97131e9d
+        2a5a5a29be7a378d 0a15771ec8fd825f d4cee792a77994f8 f9fae314a2c97469 f3277fca25c5c793
+        09ef216cf7b5b9d5 d94108ff7c50bb72 95db7ba4f63b876d 41da35ef29e0ea53 d83b62623f33a149
+        babcfa3ff30a3500 f32e4a791cc5a8ca 01ff109a53a1d926 ace6e0af7ac1ba0f 6977720a0c9331b4
+        a51d39af8b43a98d d22d8c01900f084d
     """.split(),
     "campaigns/hardening-only.toml": """
-        6963f4c41bf5cb2e 06d70812bc342d27 a5db3b8c9b42bdb5 1457ea55fb71bfa7 a3a8e6fc65fbee49
-        744358cc69a0ee93 ae9b65ae174e2a39 d16c0a5320083dea 8af0b6e0cbef913f
+        c73bdc868ee56503 3e1dfcb63c04565e 6d0417c47702eb85 b0717159acf9d81c 2c0f061bf93d8dc1
+        17bd47129c319404 56bd4e5d7ec961fe 2465292fa702b660 64c8f9db2a180c44
     """.split(),
     "campaigns/ni-y2o3-ods.toml": """
-        2a4e656d97f904a9 f06be1753e96c045 70ae0511eae8eeb4 736e88c3d10851f3 28968d48a3ae68fd
-        d31f7915aa0eb977
+        c1a1f7d07406322f f93a70b8126d2fee 41b3a7c27f26e729 cd6a019c9e792827 1a4ed8edf059f945
+        33abdc085c8e0856
     """.split(),
     "campaigns/planetary-balls.toml": """
-        a73c4cb032b4c12e 3b83b2ce2e9a80ea 66bd359a3a6b6ef5 0c056c9cd40d51d0 4296f007278a337b
-        8489a0022bf47576 79ae6b3efe0f4537 01d03682e0b52cf0 6f85bece960dc0bb
+        676895af0faebba3 bc8d6b034f4729b5 214f98e604302e96 db3b748fd67d15d5 613f12d6233d6e30
+        ed97e925efb4fafc 5bea1109a08a2380 a9eb1c9ca659619b 2359bb66ae64cc54
     """.split(),
     "campaigns/smoke.toml": """
-        901500189b96aeda f21d750ed1f354a9 a29647480b63f5bc 056fe8facb1dda8e
+        eff9fbab0e4905b5 f806db7393672f9d d2bb03e131f5e803 5ded69db511249dc
     """.split(),
 }
 

@@ -23,7 +23,7 @@ from model.physics.fracture import SMALLEST_SHARE
 from model.physics.geometry import SHAPE_FACTOR_FLOOR, SPHERE_SERIES_BELOW
 from model.physics.hardening import VOCE_DECAY_LIMIT
 from model.physics.welding import EXPOSED_ROUNDING
-from model.processes.layer_counting import PURE_SHARE
+from model.processes.layer_counting import LAYER_ROUNDING, PURE_SHARE
 
 #: Effects: True where kernel.c implements them (for any number of species).
 EFFECTS = {
@@ -200,6 +200,7 @@ def kernel_definitions() -> tuple[str, ...]:
         "TANGENT_FLOOR": TANGENT_FLOOR,
         "SMALLEST_SHARE": SMALLEST_SHARE,
         "PURE_SHARE": PURE_SHARE,
+        "LAYER_ROUNDING": LAYER_ROUNDING,
         "EXPOSED_ROUNDING": EXPOSED_ROUNDING,
         "ARRIVAL_TOLERANCE": ARRIVAL_TOLERANCE,
         **{f"LAW_{law.upper()}": code(HARDNESS_LAWS, law) for law in HARDNESS_LAWS},

@@ -29,7 +29,7 @@
  * SHAPE_FACTOR_FLOOR, SPHERE_SERIES_BELOW (model.physics.geometry), VOCE_DECAY_LIMIT
  * (model.physics.hardening), TANGENT_FLOOR (model.physics.collision), EXPOSED_ROUNDING
  * (model.physics.welding), SMALLEST_SHARE (model.physics.fracture), PURE_SHARE
- * (model.processes.layer_counting), ARRIVAL_TOLERANCE,
+ * and LAYER_ROUNDING (model.processes.layer_counting), ARRIVAL_TOLERANCE,
  * the codes LAW_<NAME> and EXPOSURE_<MODE>, and the validity counters' indices C_* and
  * their number N_COUNTERS (gate.COUNTERS). */
 #ifndef N_COUNTERS
@@ -1447,7 +1447,7 @@ static inline int64_t interdiffuse(const Params *P, Pop *pop, int64_t i)
     double third = cbrt(pop->shape[i]);
     double minor = radius_of(pop->volume[i]) * (third * third); /* geometry.semi_axes */
     double most = fmax(2.0 * minor / P->interdiffusion_thickness, 1.0);
-    int64_t reached = pop->layers[i] > most;
+    int64_t reached = pop->layers[i] > most * (1.0 + LAYER_ROUNDING);
     pop->layers[i] = fmin(pop->layers[i], most);
     if (S > 1 && reached) {
         double largest = pop->composition[i * S];
