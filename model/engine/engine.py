@@ -266,15 +266,18 @@ class Engine:
 
         With multiplicities, one order per main species, the most numerous first (equal
         shares among the species still found as the main one of particles), each sorted by
-        multiplicity, then volume (Population._merge_classes): the pieces a step splits off
-        pile up in the heavier species, not in the others."""
+        multiplicity, then impurity class, then volume (Population._merge_classes): the
+        pieces a step splits off pile up in the heavier species, not in the others, and a
+        merge does not spread one particle's share of another species over a pure one
+        (docs/model.md 3.5)."""
         pop = self.pop
         main = np.argmax(pop["composition"], axis=1) if "composition" in pop else np.zeros(pop.n)
         if MULTIPLICITY not in pop:
             return np.lexsort((pop.volume, main))
         counts = np.bincount(main, minlength=self.species)
+        purity = impurity_class(pop["composition"], main) if "composition" in pop else main
         return (
-            members[np.lexsort((pop.volume[members], pop[MULTIPLICITY][members]))]
+            members[np.lexsort((pop.volume[members], purity[members], pop[MULTIPLICITY][members]))]
             for s in np.argsort(-counts, kind="stable")
             if len(members := np.flatnonzero(main == s))
         )
@@ -399,6 +402,20 @@ class Engine:
             "Conventions": "CF-1.10",
         }
         return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+#: impurity_class of a particle holding its main species alone (below every other class).
+PURE = -2000
+
+
+def impurity_class(composition, main) -> np.ndarray:
+    """Each particle's share of species other than its main one, 1 - c_main, as its binary
+    exponent (frexp's: shares within a factor of two share a class), PURE where it is none.
+    Merges pair neighbours within a class: the volume-weighted mean composition of a pure
+    particle and one holding another species (a Ni composite and pure Ni) spreads that
+    species over particles that never met it (docs/model.md 3.5)."""
+    impurity = 1.0 - composition[np.arange(len(main)), main]
+    return np.where(impurity > 0.0, np.frexp(impurity)[1], PURE)
 
 
 def _powers_of_two(owners, amounts) -> tuple[np.ndarray, np.ndarray]:

@@ -17,48 +17,48 @@ from sweep.campaign import load_campaign
 
 ROOT = Path(__file__).resolve().parents[2]
 
-#: Computed at MODEL_VERSION below (0.6.4: the pairing's partners exactly uniform by number
-#: where species have weights of their own; results by number unchanged).
-PINNED_VERSION = "0.6.4"
+#: Computed at MODEL_VERSION below (0.6.5: merges of particles with weights of their own
+#: pair them within an impurity class; results by number unchanged).
+PINNED_VERSION = "0.6.5"
 #: In the order `masweep expand` lists the scenes; whitespace-separated.
 IDS = {
     "campaigns/al-pca.toml": """
-        b6a51914eaa2320c 02c5c5d0d3071965 2ed31697e98f6557 0c3dcc4e7fe5795f
+        d9bb46d42e58335e 729e8d9b3770f5b1 6ebe92eacdd914f9 9b81b4ca16eaa5eb
     """.split(),
     "campaigns/cu-nb-attritor.toml": """
-        dce95efb900e3197 6a9c877d63131301 2bc0f27dcd2421aa
+        3ae08531f199aae1 a21e4460c6e80929 47ffc0fe0f253569
     """.split(),
     "campaigns/cu-spex.toml": """
-        7b806114390772fd 66915f0d8bdd60dd c92e51ab839dc3d0 257586c3d7ba1e52 fbbf83d997c4851c
-        7fb947b882453044 57fc729b6e3ddf0a dc101f488c92e388 7cc4eecf510ac870 569de50c9b36c500
-        c72d48139413cd69 b0bd9b202d97d317 bc69aa2f15bdce5c 6ecafb8206ce3c88 73adb3c3b01ede37
-        54527062c1d67c74 a6f033e8e774571d 9f320652afef5020 f6f5eff152099523 6d5e8e8a9de11951
-        29b64d02d4ded4be d0edf72a9ed2816e 0282022b5c8451e4 54a2976129fd39f3 9e87a11befc44087
-        e760c9daea645c56 031133a80f183e33 84d5c35b47edce56 0db9f8531013cd90 8efed4897c7b219e
-        a30b391867bcea0b 523d37aca5afbafb ec92b43eaa6d53a4 7cf833452faf5723 d5821f8df12e4b7e
-        b86b7ac51e0820b0 e7f7825e88df95e4 c1431af5c925d903 847556863c9671ad 81cc685dda754222
-        4fcbf95cf53574d9 fbd9441ee7b56a23 c202024cb86fb8f1 78f88f96ff08a226 156ce0230d19d9cc
-        228a321f82332cd3 c14cfa824de8aaa1 7bf427f4cba9843e 9826c7daf6788dfd b22debccea6d96b1
-        31d27ae57a4f52bc 3443c5be3bba975e 5411d8e47f6d34f2 486dfcef4a65f9d1 546a56cc4bed843f
-        039c5c984b074e16 8a5fbccf847d898e 322c4443d0a22ccb 94f5d73c54f14302 ed21811c23df4faf
-        4904b49a68165f06 de9cfc2aa9f29272 0389a83e97723ea1 1b95a6e2efe3f064 e3084b280ae4a18f
-        65e07da64d7e0c52 90559147b68885be d934e06234411096 2c739c498e357d5c 40ec809d03102c22
-        1f31a8fe831089aa 43afc329cf3c9e17
+        86e2f14811789fdb 90b2715b863e8b10 ced9d27b334f913a 7c99206536af0071 8e5623a477d36a59
+        152dc0ad81ffb161 5f7935a707f77049 01671f09d26eef72 238ef248e4d230a0 46468c45eaaebde6
+        70c58fcc96474900 3eee976ed854d3b6 b9a6ec60777cd059 d65b687bcf7f9504 35c316e8338dcfc9
+        4af705b4fbbb34fd 80f3dd4baf139c0a 7989d990d9245662 93cf28f5eab65ced c2a5fa07af6b4ad0
+        460f7ac9f81ad19d 5615a11e4676fbfc 0c30a2f3e551b25c 7c16f8c8ed48c628 71cbc2ea93258e35
+        5e7873c4b531b82b e7cdf43a1ee5bb58 690ec88fbe6ff8b2 741464bb961ffde4 2487b6fa26a3558f
+        dd446d4183bb510c 9ec44082e5f24054 34681dda388efbc7 54466631b52348a3 10272ad615f110c3
+        6e46be63bcf40471 1e56e0b2c4e5c623 5da2ab1c16acb70f eb611c6631c3b154 029161edd93e0ee0
+        a2879ae4a3ee3937 c273a32a8f8a947e d9228371f8c549da e1f5275729c692c6 df80e2a339ce3548
+        0f8a2da3d7e8c137 6330f62000ba9e5e f9477a0c07fd3c49 00b4cd22d3a596d8 924c1f4d83d60490
+        d2685f558f469256 adb7f34297a62360 a6a4f57a7583c579 3bf50445ddfe38e5 bbb346e17089bef9
+        f113934a706e8877 60a5f4f4a4d5abb8 2eae2e01039f9af8 f2f89de2c3bd65c4 2fd6ad49a7a71c34
+        3b781b973fe4f195 73644ddb9810bd1e b74be74437db3d98 56737f68de6a5479 c75a813fb3f3a34b
+        eecacf24a3f9435f 72b616f7edfcfe8f a556986d8d14de8a 5c5a308fe59f92fc a3d1df1632573b40
+        f118a8038b2216af 3b1332e35921b112
     """.split(),
     "campaigns/hardening-only.toml": """
-        b7a2a1f5ece0ff4f e68349f60ea836b4 bd4b3edcfabddcc3 cfb845fbb2d92be1 b8571f6938b65e68
-        625f24d20fcf2cfa eefb25b39f9e011b 7528fd2ebc8fbe64 d0ede7e4f1175ebd
+        3d9558e9fb844f30 1eaee051eeb20f35 a9984697326bf9de 04d31d8865537bfd ab69b727257be2b1
+        77291fc578511c79 d4497ce429582bc5 2644bd1f6bd1509f a2c5d5d670449e0a
     """.split(),
     "campaigns/ni-y2o3-ods.toml": """
-        857e4c42050d7c50 0ff76aacaaded2b9 c5f6776a23a8a4db 943399b2fa073209 e21133d973a7ae03
-        908e14f3b3e6bb38
+        53e18dd4e616ad6a ac5ee228090eeac6 4d23d79670167284 8b6d91b6d7dbf531 dd0381b41e101076
+        803faac0a0466fa2
     """.split(),
     "campaigns/planetary-balls.toml": """
-        785a43016f04e104 67384ec683525983 1c2df9212bbe3cb7 9850fa347a1efd33 28e888f0ef4eb207
-        a777866e7e9aa02b 49b548267513f724 195567b7d041b38c 6ab55800b54fdd51
+        6617f3a668f722d0 015559e4b3a5c7e9 98ec8865220f7058 eaa2d4693222ea8c 70f21aa55fccd745
+        692201d72d4b134a 535e8f7570d082fa d0f4633741553d84 5e70fa91b9620e59
     """.split(),
     "campaigns/smoke.toml": """
-        be0e812a2ad29210 a181bb4fa11b3b14 17b70867738d615d ee40b380d5fce8e0
+        dbd0f2b1db470458 c26062e6916407a1 33ba2e3660629fd1 c84b42a9c0b97e91
     """.split(),
 }
 

@@ -6,13 +6,15 @@ carried out unit by unit; its partner statistics against the numbers of real par
 the scenes against the conservation laws.
 """
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 from support import scenes
 from support.scenes import species
 
 from model.engine import Engine
-from model.engine.engine import MAX_MULTIPLICITY, species_multiplicities
+from model.engine.engine import MAX_MULTIPLICITY, PURE, impurity_class, species_multiplicities
 from model.engine.outputs import species_mass
 from model.engine.pairing import draw_m, uniform_pairs, weighted_pairs
 from model.engine.population import MULTIPLICITY, Population
@@ -224,3 +226,34 @@ def test_an_odd_class_leaves_its_last_particle_alone():
     # each pair holds the mean of its two volumes at twice their multiplicity
     held = sorted(zip(pop[MULTIPLICITY].tolist(), pop.volume.tolist(), strict=True))
     assert held == [(1.0, 3.0), (2.0, 1.5), (2.0, 8.0), (4.0, 4.5), (4.0, 6.5), (4.0, 9.0)]
+
+
+def test_impurity_classes_group_shares_within_a_factor_of_two():
+    composition = np.array([[1.0, 0.0], [0.7, 0.3], [0.65, 0.35], [0.9, 0.1], [0.0, 1.0]])
+    main = np.argmax(composition, axis=1)
+    classes = impurity_class(composition, main)
+    assert classes[0] == PURE and classes[4] == PURE  # each holds its main species alone
+    assert classes[1] == classes[2]  # 0.3 and 0.35: both in [1/4, 1/2)
+    assert classes[3] < classes[1] and classes[3] > PURE  # 0.1 lies in [1/16, 1/8)
+
+
+def test_merges_do_not_spread_a_composite_over_pure_particles():
+    """Pure Ni and Ni composites (a tenth oxide) alternate in volume.  Merging by volume
+    alone would pair each pure particle with a composite and leave none pure, spreading the
+    oxide over Ni that never met it; by impurity class, then volume, pure merges with pure
+    (1 and 3, 5 and 7) and composite with composite, so the pure Ni holds what it held."""
+    volume = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 0.1, 0.1])
+    composite = np.array([0.9, 0.1])
+    composition = np.array([[1.0, 0.0], composite] * 4 + [[0.0, 1.0]] * 2)
+    pop = Population(10, 2, weight=1.0)
+    pop.allocate(MULTIPLICITY, np.array([1.0] * 8 + [4.0] * 2), "test")
+    pop.allocate("volume", volume, "test")
+    pop.allocate("composition", composition, "test")
+    orders = list(Engine._size_order(SimpleNamespace(pop=pop, species=2)))
+    assert pop._merge_classes(orders[0])  # the Ni, the more numerous species, first
+    pure = np.all(pop["composition"] == [1.0, 0.0], axis=1)
+    mixed = np.all(pop["composition"] == composite, axis=1)
+    np.testing.assert_array_equal(np.sort(pop.volume[pure]), [2.0, 6.0])  # (1+3)/2, (5+7)/2
+    np.testing.assert_array_equal(np.sort(pop.volume[mixed]), [3.0, 7.0])
+    # twice the multiplicity, written as the lightest 1 at twice the weight
+    assert np.all(pop[MULTIPLICITY][pure | mixed] == 1.0) and pop.weight == 2.0

@@ -571,9 +571,21 @@ static int merge_classes(Pop *pop, Work *w, const int64_t *order, int64_t count)
     return OK;
 }
 
+/* engine.impurity_class as a bucket, 0 for PURE and 1 + its exponent + 1074 otherwise: the
+ * share 1 - c_main is a double in (0, 1], whose frexp exponent lies in [-1073, 1]. */
+#define IMPURITY_BUCKETS 1078
+static int impurity_bucket(const double *composition, int64_t main)
+{
+    const double impurity = composition ? 1.0 - composition[main] : 0.0;
+    int exponent = 0;
+    if (!(impurity > 0.0)) return 0;
+    frexp(impurity, &exponent);
+    return 1 + exponent + 1074;
+}
+
 /* Engine._size_order with multiplicities, and the merge: the most numerous species first,
  * by main species (np.argmax of the composition); its particles by multiplicity, then
- * volume; the next species only where that one has nothing to merge. */
+ * impurity class, then volume; the next species only where that one has nothing to merge. */
 static int merge_species(const Params *P, Pop *pop, Work *w)
 {
     const int64_t n = pop->n, S = P->species;
@@ -581,14 +593,17 @@ static int merge_species(const Params *P, Pop *pop, Work *w)
     int64_t *counts = calloc((size_t)S, sizeof(int64_t)), *ranking = malloc((size_t)S * 8);
     double *volume = malloc((size_t)n * sizeof(double));
     uint64_t *key = malloc((size_t)n * 8), *spare_key = malloc((size_t)n * 8);
-    int64_t *spare = malloc((size_t)n * 8);
+    int64_t *spare = malloc((size_t)n * 8), *purity = malloc((size_t)n * 8);
+    int64_t *buckets = calloc(IMPURITY_BUCKETS + 1, sizeof(int64_t));
     int status = NOTHING_TO_MERGE;
-    if (!counts || !ranking || !volume || !key || !spare_key || !spare) status = ERR_MEMORY;
+    if (!counts || !ranking || !volume || !key || !spare_key || !spare || !purity || !buckets)
+        status = ERR_MEMORY;
     for (int64_t i = 0; status != ERR_MEMORY && i < n; i++) {
         int64_t best = 0;
         for (int64_t s = 1; pop->composition && s < S; s++)
             best = pop->composition[i * S + s] > pop->composition[i * S + best] ? s : best;
         main[i] = best;
+        purity[i] = impurity_bucket(pop->composition ? pop->composition + i * S : NULL, best);
         counts[best]++;
     }
     for (int64_t r = 0; status != ERR_MEMORY && r < S; r++) { /* stable, most crowded first */
@@ -609,6 +624,11 @@ static int merge_species(const Params *P, Pop *pop, Work *w)
         if (count == 0) continue;
         for (int64_t j = 0; j < count; j++) volume[j] = pop->volume[members[j]];
         argsort_volume(volume, count, order, key, spare_key, spare);
+        memset(buckets, 0, (IMPURITY_BUCKETS + 1) * sizeof *buckets); /* stable by impurity */
+        for (int64_t j = 0; j < count; j++) buckets[purity[members[j]] + 1]++;
+        for (int b = 1; b <= IMPURITY_BUCKETS; b++) buckets[b] += buckets[b - 1];
+        for (int64_t j = 0; j < count; j++) spare[buckets[purity[members[order[j]]]]++] = order[j];
+        memcpy(order, spare, (size_t)count * sizeof(int64_t));
         int64_t classes[65] = {0}; /* then stable by class: multiplicity ascending */
         for (int64_t j = 0; j < count; j++)
             classes[__builtin_ctzll((uint64_t)pop->multiplicity[members[j]]) + 1]++;
@@ -621,6 +641,7 @@ static int merge_species(const Params *P, Pop *pop, Work *w)
         status = merge_classes(pop, w, order, count);
     }
     free(counts), free(ranking), free(volume), free(key), free(spare_key), free(spare);
+    free(purity), free(buckets);
     return status;
 }
 
