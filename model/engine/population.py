@@ -30,6 +30,8 @@ EXTENSIVE = ("volume",)
 MULTIPLICITY = "multiplicity"
 #: The shape factor: a merge keeps the larger member's (Population._absorb).
 SHAPE = "shape"
+#: Species volume fractions: a merge keeps the species volumes, so their mean by volume.
+COMPOSITION = "composition"
 
 
 def mix(a, b, share):
@@ -160,7 +162,7 @@ class Population:
         first, second = np.concatenate(first), np.concatenate(second)
         if not len(first):
             return False
-        self._absorb(first, second, mean=True)
+        self._absorb(first, second, mean=True, one_state=True)
         multiplicity[first] *= 2.0
         self.remove(second)
         self.normalise()
@@ -190,13 +192,15 @@ class Population:
         self.remove(np.concatenate((second, [third])) if self.n % 2 else second)
         self.weight *= 2.0
 
-    def _absorb(self, into, other, mean=False) -> None:
+    def _absorb(self, into, other, mean=False, one_state=False) -> None:
         """Put the particles `other` into `into`: volumes added (or averaged, `mean`), species
         volumes likewise, the shape factor the larger member's, every other state the
-        volume-weighted mean.  A shape is one particle's: the mean of a flake's and a nearly
-        round one's describes neither, and where merges are frequent (the pieces of equal
-        shares) averaged shapes biased the welds (docs/model.md 3.5); neighbours in volume
-        differ little in size, so which of them lends its shape is nearly a coin toss."""
+        volume-weighted mean (or, `one_state`, the larger member's too).  A shape is one
+        particle's: the mean of a flake's and a nearly round one's describes neither, and
+        where merges are frequent (the pieces of equal shares) averaged shapes biased the
+        welds; so did averaged strains and hardness the fractures (docs/model.md 3.5).
+        Neighbours in volume differ little in size, so which of them lends its state is
+        nearly a coin toss."""
         volume = self._arrays["volume"]
         share = volume[other] / (volume[into] + volume[other])
         larger = volume[other] > volume[into]
@@ -204,8 +208,9 @@ class Population:
             if name in EXTENSIVE:
                 total = array[into] + array[other]
                 array[into] = 0.5 * total if mean else total
-            elif name == SHAPE:
-                array[into] = np.where(larger, array[other], array[into])
+            elif name == SHAPE or (one_state and name != COMPOSITION):
+                chosen = np.reshape(larger, np.shape(larger) + (1,) * (array.ndim - 1))
+                array[into] = np.where(chosen, array[other], array[into])
             else:  # composition (species volume fractions) and every intensive state
                 weight = np.reshape(share, np.shape(share) + (1,) * (array.ndim - 1))
                 array[into] = mix(array[into], array[other], weight)

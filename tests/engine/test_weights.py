@@ -257,3 +257,26 @@ def test_merges_do_not_spread_a_composite_over_pure_particles():
     np.testing.assert_array_equal(np.sort(pop.volume[mixed]), [3.0, 7.0])
     # twice the multiplicity, written as the lightest 1 at twice the weight
     assert np.all(pop[MULTIPLICITY][pure | mixed] == 1.0) and pop.weight == 2.0
+
+
+def test_a_merge_of_weighted_particles_takes_the_larger_members_state():
+    """With multiplicities a merge keeps one member's state, not the mean: the mean strain of
+    a particle near fracture and one just formed delays the one fracture and hastens the
+    other's, which in Ni + 1 vol% of 1 um Y2O3 held the Ni's fractures back (docs/model.md
+    3.5).  The volume is the mean and the composition its volume-weighted mean, so that
+    each species' volume stays exact."""
+    pop = Population(2, 2, weight=1.0)
+    pop.allocate(MULTIPLICITY, np.array([1.0, 1.0]), "test")
+    pop.allocate("volume", np.array([1.0, 3.0]), "test")
+    pop.allocate("shape", np.array([0.2, 0.9]), "test")
+    pop.allocate("hardness", np.array([1.0, 2.0]), "test")
+    pop.allocate("formation_strain", np.array([0.5, 0.0]), "test")
+    pop.allocate("species_strain", np.array([[0.1, 0.2], [0.3, 0.4]]), "test")
+    pop.allocate("composition", np.array([[1.0, 0.0], [0.5, 0.5]]), "test")
+    assert pop._merge_classes(np.array([0, 1]))
+    assert pop.n == 1 and pop.weight == 2.0 and pop[MULTIPLICITY][0] == 1.0
+    assert pop.volume[0] == 2.0
+    assert (pop["shape"][0], pop["hardness"][0], pop["formation_strain"][0]) == (0.9, 2.0, 0.0)
+    np.testing.assert_array_equal(pop["species_strain"][0], [0.3, 0.4])
+    # species volumes 1 x (1, 0) + 3 x (0.5, 0.5) = (2.5, 1.5), held by 2 x 2.0
+    np.testing.assert_allclose(pop["composition"][0], [0.625, 0.375], rtol=1e-15)

@@ -213,6 +213,7 @@ typedef struct {
     double *of[N_ARRAYS];
     int64_t width[N_ARRAYS];
     int count;
+    int composition; /* the composition's place in `of`, -1 with one species */
 } Arrays;
 
 /* Each caught particle's material properties by the rule of mixtures (StepContext.mix),
@@ -351,9 +352,10 @@ static Arrays arrays_of(const Params *P, const Pop *pop)
                              pop->exposed,        pop->last_impact,    pop->formation_strain,
                              pop->layers,         pop->alloyed,        pop->multiplicity};
     int64_t widths[N_ARRAYS] = {1, 1, 1, P->species, P->species, 1, 1, 1, 1, 1, 1, 1};
-    Arrays arrays = {{0}, {0}, 0};
+    Arrays arrays = {{0}, {0}, 0, -1};
     for (int i = 0; i < N_ARRAYS; i++)
         if (all[i]) {
+            if (all[i] == pop->composition) arrays.composition = arrays.count;
             arrays.width[arrays.count] = widths[i];
             arrays.of[arrays.count++] = all[i];
         }
@@ -417,9 +419,10 @@ static int64_t dead_list(const unsigned char *dead, int64_t n, int64_t *list)
 }
 
 /* Population._absorb for one pair: `other` into `into`; the shape factor (arrays_of puts it
- * second: every population has one) is the larger member's. */
+ * second: every population has one) is the larger member's, and with `one_state` every
+ * state but the composition. */
 #define SHAPE_ARRAY 1
-static void absorb(const Arrays *arrays, int64_t into, int64_t other, int mean)
+static void absorb(const Arrays *arrays, int64_t into, int64_t other, int mean, int one_state)
 {
     double *volume = arrays->of[0];
     double share = volume[other] / (volume[into] + volume[other]);
@@ -429,8 +432,9 @@ static void absorb(const Arrays *arrays, int64_t into, int64_t other, int mean)
     for (int i = 1; i < arrays->count; i++) {
         const int64_t w = arrays->width[i];
         double *a = arrays->of[i];
-        if (i == SHAPE_ARRAY) {
-            a[into] = larger ? a[other] : a[into];
+        if (i == SHAPE_ARRAY || (one_state && i != arrays->composition)) {
+            for (int64_t s = 0; s < w; s++)
+                a[into * w + s] = larger ? a[other * w + s] : a[into * w + s];
             continue;
         }
         for (int64_t s = 0; s < w; s++)
@@ -524,12 +528,12 @@ static int merge_neighbours(const Params *P, Pop *pop, Work *w)
     int64_t m = n;
     if (n % 2) {
         m = n - 1;
-        absorb(&w->arrays, order[m - 1], order[m], 0);
+        absorb(&w->arrays, order[m - 1], order[m], 0, 0);
         pop->merged_away += pop->weight;
         w->dead[order[m]] = 1;
     }
     for (int64_t i = 0; i < m; i += 2) {
-        absorb(&w->arrays, order[i], order[i + 1], 1);
+        absorb(&w->arrays, order[i], order[i + 1], 1, 0);
         w->dead[order[i + 1]] = 1;
     }
     remove_dead(pop, &w->arrays, w->dead, list, dead_list(w->dead, n, list));
@@ -564,7 +568,7 @@ static int merge_classes(Pop *pop, Work *w, const int64_t *order, int64_t count)
         }
     }
     if (pairs == 0) return NOTHING_TO_MERGE; /* every class holds one particle */
-    for (int64_t q = 0; q < pairs; q++) absorb(&w->arrays, first[q], second[q], 1);
+    for (int64_t q = 0; q < pairs; q++) absorb(&w->arrays, first[q], second[q], 1, 1);
     for (int64_t q = 0; q < pairs; q++) M[first[q]] *= 2.0;
     remove_dead(pop, &w->arrays, w->dead, list, dead_list(w->dead, n, list));
     normalise(pop);
