@@ -129,9 +129,11 @@ class Scene:
         del data["random"]
         return _digest(data)
 
-    def digest(self) -> str:
-        """Hash of the canonical scene plus the model version: the scene's id."""
-        return _digest({"scene": self.to_dict(), "model_version": MODEL_VERSION})
+    def digest(self, canonical: dict | None = None) -> str:
+        """Hash of the canonical scene plus the model version: the scene's id
+        (`canonical`: this scene's to_dict(), where the caller has it already)."""
+        canonical = self.to_dict() if canonical is None else canonical
+        return _digest({"scene": canonical, "model_version": MODEL_VERSION})
 
     def with_numerics(self, **changes) -> "Scene":
         return _replace(self, numerics=self.numerics.replace(**changes))

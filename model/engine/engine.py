@@ -75,6 +75,7 @@ class Engine:
         self.impacts_per_particle = 0.0
         self.record_interval = 0.0
         self.record_sorts = outputs.RecordSorts()
+        self.recorded = None  # an outputs.Recorded while the outputs are recorded
         self.steps = 0  # time steps taken
         self.particle_impacts = 0  # simulation particle-impacts (caught particles, summed)
         self.kernel, self.kernel_reason = choose_kernel(scene)
@@ -125,13 +126,17 @@ class Engine:
 
     # --- the time loop -----------------------------------------------------------------
 
+    def coating_weights(self) -> np.ndarray:
+        """The weights of coating_hardness's mean: each particle's volume, times its
+        multiplicity where the species have weights of their own (the powder it holds,
+        to within the common weight)."""
+        pop = self.pop
+        return pop[MULTIPLICITY] * pop.volume if MULTIPLICITY in pop else pop.volume
+
     def coating_hardness(self) -> float:
         """Volume-weighted mean hardness of the powder: the hardness of the coating."""
-        pop = self.pop
-        if MULTIPLICITY in pop:  # the powder each particle holds
-            held = pop[MULTIPLICITY] * pop.volume
-            return float(np.sum(held * pop["hardness"]) / np.sum(held))
-        return float(np.sum(pop.volume * pop["hardness"]) / np.sum(pop.volume))
+        held = self.coating_weights()
+        return float(np.sum(held * self.pop["hardness"]) / np.sum(held))
 
     def catch_rate(self, coating_hardness: float) -> float:
         """lambda (1/s) at the given coating hardness (see `catch_rate` below)."""
@@ -355,9 +360,11 @@ class Engine:
         return out
 
     def _record(self, out, k):
+        self.recorded = outputs.Recorded(self)  # what several records read, taken once
         outputs.record_core(self, out, k)
         for process in self.processes:
             process.record(self, out, k)
+        self.recorded = None
         for name, value in self.counters.items():
             out[name][k] = value
         for key in self.tally:
@@ -388,12 +395,13 @@ class Engine:
             {"units": steady.units, "long_name": steady.long_name},
         )
         coords = outputs.coordinates(self, times)
+        canonical = self.scene.to_dict()
         attrs = {
             "title": "masweep milling-time evolution of one scene",
             "model_version": MODEL_VERSION,
             "effects": " ".join(self.scene.effects),
-            "scene": json.dumps(self.scene.to_dict(), sort_keys=True),
-            "scene_id": self.scene.digest(),
+            "scene": json.dumps(canonical, sort_keys=True),
+            "scene_id": self.scene.digest(canonical),
             "kernel": self.kernel,
             "kernel_reason": self.kernel_reason,
             "Conventions": "CF-1.10",

@@ -1,14 +1,17 @@
 """Population statistics recorded at each output time (the outputs every scene has)."""
 
+from functools import cached_property
+
 import numpy as np
 
+from model.engine.compiled import stepper
 from model.engine.compiled.stepper import KeptPass, sorted_pass
 from model.physics.geometry import semi_axes
 from model.physics.mills.charge import ball_mass
 from model.physics.mills.speeds import caught_speed_atoms, mean_square_speed_factor, reduced_mass
 from model.processes.base import Var
 from model.processes.common import largest_share, radius, species_totals
-from model.processes.weighted import KeptSort, weighted_mean
+from model.processes.weighted import KeptSort, sums_of_products, weighted_mean
 
 #: Fixed log-spaced diameter bins, 10 per decade from 10 nm to 10 mm, so that the size
 #: distributions of all scenes of a campaign share one coordinate.
@@ -124,15 +127,69 @@ def steady_state_time(times: np.ndarray, d50: np.ndarray) -> float:
     return float(times[0] if outside.size == 0 else times[min(outside[-1] + 1, len(times) - 1)])
 
 
-def species_mass(engine) -> np.ndarray:
-    """Powder mass of each species (kg), summed over the simulation particles."""
+def species_mass(engine, recorded=None) -> np.ndarray:
+    """Powder mass of each species (kg), summed over the simulation particles (`recorded`:
+    the record's Recorded, whose held volumes and their sum it reuses)."""
     pop = engine.pop
-    held = pop.held_volume()
+    recorded = Recorded(engine) if recorded is None else recorded
     if "composition" in pop:
-        volume = species_totals(pop["composition"] * held[:, None])
+        volume = species_totals(pop["composition"] * recorded.held[:, None])
     else:
-        volume = np.array([np.sum(held)])
+        volume = np.array([recorded.held_total])
     return volume * engine.props["density"]
+
+
+class Recorded:
+    """The population's quantities that several records read at one output time, each
+    computed once, when first read, by the operations each record made for itself, or by
+    record.c's passes, which give the same bits (tests/engine/test_record_arithmetic.py).
+    Engine._record makes one per output time (`engine.recorded`): a record must not change
+    the population it describes."""
+
+    #: The arrays whose held-volume-weighted means `mean` takes (their sums in one pass).
+    MEANS = ("hardness", "shape")
+
+    def __init__(self, engine, compiled=True):
+        self.engine, self.pop = engine, engine.pop
+        self.compiled = compiled  # False: numpy alone (the tests' reference)
+
+    @cached_property
+    def held(self) -> np.ndarray:
+        """Powder volume each simulation particle holds (Population.held_volume)."""
+        return self.pop.held_volume()
+
+    @cached_property
+    def _sums(self) -> np.ndarray:
+        """The sums over the particles the records take, in one pass: np.sum(held),
+        np.sum(held * x) for each x of MEANS, then Engine.coating_hardness's two."""
+        coating = self.engine.coating_weights()
+        pairs = [(self.held, None), *((self.held, self.pop[name]) for name in self.MEANS)]
+        pairs += [(coating, self.pop["hardness"]), (coating, None)]
+        return sums_of_products(pairs, stepper.sums_of_products if self.compiled else None)
+
+    @property
+    def held_total(self):
+        return self._sums[0]
+
+    def mean(self, name) -> float:
+        """The held-volume-weighted mean of the population's array `name` (of MEANS)."""
+        weighted = self._sums[1 + self.MEANS.index(name)]
+        return weighted_mean(self.pop[name], self.held, self.held_total, weighted)
+
+    @property
+    def coating_hardness(self) -> float:
+        """Engine.coating_hardness, from these sums."""
+        return float(self._sums[-2] / self._sums[-1])
+
+    @cached_property
+    def radius(self) -> np.ndarray:
+        """Volume-equivalent radius R_p of each particle."""
+        return radius(self.pop.volume)
+
+    @cached_property
+    def semi_axes(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each particle's minor and major semi-axes (b, c; Eq. 18)."""
+        return semi_axes(self.radius, self.pop["shape"])
 
 
 #: The quantities each record sorts, each sort kept from record to record.
@@ -157,25 +214,24 @@ class RecordSorts:
 
 
 def record_core(engine, out, k) -> None:
-    pop, sorts = engine.pop, engine.record_sorts.sorts
+    pop, sorts, recorded = engine.pop, engine.record_sorts.sorts, engine.recorded
     few = engine.record_sorts.few_changed(engine)
-    held = pop.held_volume()
-    diameter = 2.0 * radius(pop.volume)
+    held, held_total = recorded.held, recorded.held_total
+    diameter = 2.0 * recorded.radius
     sizes = sorts["diameter"](diameter, held, few)  # one sort: size quantiles and distribution
-    out["d10"][k], out["d50"][k], out["d90"][k] = sizes.quantiles([0.1, 0.5, 0.9])
-    minor, major = semi_axes(diameter / 2.0, pop["shape"])
+    out["d10"][k], out["d50"][k], out["d90"][k] = sizes.quantiles((0.1, 0.5, 0.9))
+    minor, major = recorded.semi_axes
     flakes = sorts["flake_diameter"](2.0 * major, held, few)
-    out["flake_diameter_d50"][k] = flakes.quantiles([0.5])[0]
+    out["flake_diameter_d50"][k] = flakes.quantiles((0.5,))[0]
     flakes = sorts["flake_thickness"](2.0 * minor, held, few)
-    out["flake_thickness_d50"][k] = flakes.quantiles([0.5])[0]
-    hardness = pop["hardness"]
-    out["hardness_mean"][k] = weighted_mean(hardness, held)
+    out["flake_thickness_d50"][k] = flakes.quantiles((0.5,))[0]
+    out["hardness_mean"][k] = recorded.mean("hardness")
     out["hardness_p10"][k], out["hardness_p50"][k], out["hardness_p90"][k] = sorts["hardness"](
-        hardness, held, few
-    ).quantiles([0.1, 0.5, 0.9])
-    out["shape_factor_mean"][k] = weighted_mean(pop["shape"], held)
+        pop["hardness"], held, few
+    ).quantiles((0.1, 0.5, 0.9))
+    out["shape_factor_mean"][k] = recorded.mean("shape")
     out["particles_per_kg"][k] = pop.real_count() / engine.scene.mill.powder_charge
-    out["mass"][k] = species_mass(engine)
+    out["mass"][k] = species_mass(engine, recorded)
     # Every particle is counted: those outside the bins in the two overflow fractions.
     histogram, below, above = sizes.histogram(SIZE_BIN_EDGES)
     total = sizes.cumulative[-1]
@@ -183,11 +239,11 @@ def record_core(engine, out, k) -> None:
     out["size_fraction_below_bins"][k] = below / total
     out["size_fraction_above_bins"][k] = above / total
     out["impacts_per_particle"][k] = engine.impacts_per_particle
-    out["impact_interval"][k] = 1.0 / engine.catch_rate(engine.coating_hardness())
+    out["impact_interval"][k] = 1.0 / engine.catch_rate(recorded.coating_hardness)
     if engine.species > 1:
         composition = pop["composition"]
         mixed = largest_share(composition) < 1.0 - 1e-12
-        out["composite_fraction"][k] = np.sum(held[mixed]) / np.sum(held)
+        out["composite_fraction"][k] = np.sum(held[mixed]) / held_total
         for s in range(engine.species):  # the diameters' one sort serves each species too
             out["species_d50"][k, s] = sizes.quantiles_by(held * composition[:, s], [0.5])[0]
 

@@ -81,12 +81,12 @@ class LayerCounting(Process):
             pop["alloyed"][slots] = np.where(reached & composite, 1.0, pop["alloyed"][slots])
 
     def record(self, engine, out, k):
-        pop = engine.pop
-        held = pop.held_volume()
-        minor, _ = semi_axes(radius(pop.volume), pop["shape"])
-        out["lamella_thickness"][k] = weighted_mean(2.0 * minor / pop["layers"], held)
+        pop, recorded = engine.pop, engine.recorded
+        held, held_total = recorded.held, recorded.held_total
+        minor, _ = recorded.semi_axes
+        out["lamella_thickness"][k] = weighted_mean(2.0 * minor / pop["layers"], held, held_total)
         if "alloyed_fraction" in out:
-            out["alloyed_fraction"][k] = np.sum(held * pop["alloyed"]) / np.sum(held)
+            out["alloyed_fraction"][k] = np.sum(held * pop["alloyed"]) / held_total
 
     def scalars(self, engine, times, out):
         if "alloyed_fraction" not in out:

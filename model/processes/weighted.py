@@ -34,20 +34,38 @@ class Sorted:
         order = np.argsort(values) if order is None else order
         if arrays is None and compiled is not None:
             arrays = compiled(values, weights, order, TIE)
+        halfway = None  # the midpoints: computed when first asked for, unless `compiled` did
         if arrays is None:
             v, w, cumulative, reordered = _numpy_pass(values, weights, order)
             decided = kept and not reordered and _exact_ties_of_unequal_weight(v, w)
         else:
-            (v, w, cumulative), decided = arrays
+            (v, w, cumulative, halfway), decided = arrays
         if kept and decided:
-            v, w, cumulative, order = _argsorted(values, weights, compiled)
+            full = Sorted(values, weights, compiled)
+            v, w, cumulative, order = full.values, full.weights, full.cumulative, full.order
+            halfway = full._midpoints
         self.order, self.values, self.weights, self.cumulative = order, v, w, cumulative
+        self._midpoints = halfway
         self._inputs = (values, weights, compiled) if kept else None  # for _order_under
         self._duplicates = None
+        # Answers already given: KeptSort hands the same Sorted to the next record where
+        # nothing changed, and its quantiles and histogram are then the same too.
+        self._quantiles, self._histogram = {}, None
+
+    @property
+    def midpoints(self) -> np.ndarray:
+        """Each sorted value's midpoint in the running sum of the weights, as a share of
+        the total (the midpoint rule's abscissae)."""
+        if self._midpoints is None:
+            self._midpoints = midpoints(self.weights, self.cumulative)
+        return self._midpoints
 
     def quantiles(self, quantiles) -> np.ndarray:
         """Weighted quantiles, by the midpoint rule on the sorted values."""
-        return _midpoint_quantiles(self.values, self.weights, self.cumulative, quantiles)
+        key = tuple(quantiles)
+        if key not in self._quantiles:
+            self._quantiles[key] = np.interp(quantiles, self.midpoints, self.values)
+        return self._quantiles[key].copy()
 
     def quantiles_by(self, weights, quantiles) -> np.ndarray:
         """The same values' quantiles under other (not all zero) weights, such as a
@@ -71,7 +89,7 @@ class Sorted:
         ours = weights[self.order[self._duplicates]]
         if np.array_equal(ours, weights[self.order[self._duplicates + 1]]):
             return self.order
-        return _argsorted(*self._inputs)[3]
+        return Sorted(*self._inputs).order
 
     def histogram(self, edges) -> tuple[np.ndarray, float, float]:
         """Weight in each bin [e_i, e_i+1) of ascending `edges` (the last closed, as numpy's
@@ -84,13 +102,9 @@ class Sorted:
         )
         cumulative = np.concatenate(([0.0], self.cumulative))
         counted = cumulative[bounds]
-        return np.diff(counted), counted[0], cumulative[-1] - counted[-1]
-
-
-def _argsorted(values, weights, compiled):
-    """Sorted's arrays and order from numpy's argsort."""
-    result = Sorted(values, weights, compiled)
-    return result.values, result.weights, result.cumulative, result.order
+        result = np.diff(counted), counted[0], cumulative[-1] - counted[-1]
+        self._histogram = (edges, result)
+        return result[0].copy(), result[1], result[2]
 
 
 #: What a kept pass returns where no value and no weight changed since its last call.
@@ -156,9 +170,14 @@ def _exact_ties_of_unequal_weight(v, w) -> bool:
     return bool(np.any((v[1:] == v[:-1]) & (w[1:] != w[:-1])))
 
 
+def midpoints(weights, cumulative) -> np.ndarray:
+    """The midpoint rule's abscissae: each weight's midpoint in their running sum, as a
+    share of the total (record.c's record_midpoints computes the same in kernel.c's pass)."""
+    return (cumulative - 0.5 * weights) / cumulative[-1]
+
+
 def _midpoint_quantiles(values, weights, cumulative, quantiles) -> np.ndarray:
-    midpoints = (cumulative - 0.5 * weights) / cumulative[-1]
-    return np.interp(quantiles, midpoints, values)
+    return np.interp(quantiles, midpoints(weights, cumulative), values)
 
 
 def weighted_quantiles(values, weights, quantiles, compiled=None) -> np.ndarray:
@@ -167,8 +186,23 @@ def weighted_quantiles(values, weights, quantiles, compiled=None) -> np.ndarray:
     return Sorted(values, weights, compiled).quantiles(quantiles)
 
 
-def weighted_mean(values, weights) -> float:
-    """Weighted mean, kept within the range of `values` (rounding could step outside it)."""
-    mean = np.sum(weights * values) / np.sum(weights)  # no BLAS call: its threads stall under load
+def sums_of_products(pairs, compiled=None) -> np.ndarray:
+    """np.sum(a * b), or np.sum(a) where b is None, for each pair (a, b): a record's sums
+    over the particles (weighted_mean's, Engine.coating_hardness's).  `compiled`
+    (model.engine.compiled.stepper.sums_of_products: record.c's one pass for them all)
+    gives the same bits, or None where it cannot."""
+    sums = None if compiled is None else compiled(pairs)
+    if sums is None:
+        sums = np.array([np.sum(a) if b is None else np.sum(a * b) for a, b in pairs])
+    return sums
+
+
+def weighted_mean(values, weights, total=None, weighted=None) -> float:
+    """Weighted mean, kept within the range of `values` (rounding could step outside it).
+    `total` and `weighted`, if given, are np.sum(weights) and np.sum(weights * values),
+    which a record takes for several means at once (sums_of_products)."""
+    total = np.sum(weights) if total is None else total
+    # no BLAS call: its threads stall under load
+    mean = (np.sum(weights * values) if weighted is None else weighted) / total
     # np.clip's choice (NaN kept) without its wrappers' cost: 8 us a call, three a record
     return float(min(max(mean, values.min()), values.max()))

@@ -108,7 +108,7 @@ class WorkHardening(Process):
 
     def record(self, engine, out, k):
         pop = engine.pop
-        held = pop.held_volume()[:, None]
+        held = engine.recorded.held[:, None]
         if "composition" in pop:
             held = held * pop["composition"]
         strain = pop["species_strain"]

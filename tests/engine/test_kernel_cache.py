@@ -182,7 +182,8 @@ def test_a_compiler_command_with_arguments_is_honoured(tmp_path, monkeypatch, fr
     monkeypatch.setenv("CC", f"{sys.executable} {wrapper} cc -O0")
     cache_in(monkeypatch, tmp_path / "cache")
     assert stepper.library() is not None, stepper.failure()
-    assert log.read_text().splitlines() == ["cc -O0", "cc -O0"]  # compile, then link
+    # compile kernel.c, compile record.c, then link
+    assert log.read_text().splitlines() == ["cc -O0", "cc -O0", "cc -O0"]
 
 
 def test_a_missing_compiler_is_reported_as_such(tmp_path, monkeypatch, fresh_loader):

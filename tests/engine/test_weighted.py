@@ -5,7 +5,14 @@ import numpy as np
 import pytest
 
 from model.engine.compiled.stepper import library, sorted_pass
-from model.processes.weighted import TIE, Sorted, _numpy_pass, weighted_mean, weighted_quantiles
+from model.processes.weighted import (
+    TIE,
+    Sorted,
+    _numpy_pass,
+    midpoints,
+    weighted_mean,
+    weighted_quantiles,
+)
 
 
 def test_midpoint_quantiles_by_hand():
@@ -114,7 +121,8 @@ def test_the_compiled_sorted_arrays_are_numpys_to_the_bit(case):
     values, weights = list(_populations())[case]
     order = np.argsort(values)
     expected_order = order.copy()
-    expected = _numpy_pass(values, weights, expected_order)[:3]
+    v, w, cumulative, _ = _numpy_pass(values, weights, expected_order)
+    expected = v, w, cumulative, midpoints(w, cumulative)  # the midpoints: record.c's
     result = sorted_pass(values, weights, order, TIE)
     if case == 2:  # 300 ties at the cap: reordered by numpy, the order left as it was
         assert result is None

@@ -1,8 +1,10 @@
 """Building kernel.c with the system C compiler, and the cache of built libraries.
 
-The library is built with `CC` (a command, arguments allowed: "ccache gcc", "gcc -O0"; by
-default cc) and cached, keyed by the source, the flags, the compiler and the CPU, so a fresh
-checkout builds it once (about a second) and every process reuses it.
+The library is kernel.c and record.c (the records' arithmetic, compiled without fast-math
+so that it rounds as numpy does), built with `CC` (a command, arguments allowed: "ccache
+gcc", "gcc -O0"; by default cc) and cached, keyed by the sources, the flags, the compiler
+and the CPU, so a fresh checkout builds it once (about a second) and every process reuses
+it.
 
 A cached library is code that will run as you, so it is trusted only as far as nobody
 else can have written it:
@@ -34,6 +36,8 @@ from pathlib import Path
 from model.engine.compiled.gate import kernel_definitions
 
 SOURCE = Path(__file__).with_name("kernel.c")
+#: The records' arithmetic, which must round as numpy does: compiled without -ffast-math.
+RECORD_SOURCE = Path(__file__).with_name("record.c")
 #: -ffast-math only at compile time: linking with it would set flush-to-zero for the
 #: whole process (crtfastmath), changing numpy's results elsewhere.
 COMPILE_FLAGS = (
@@ -48,6 +52,13 @@ COMPILE_FLAGS = (
 )  # gcc prefers 256-bit vectors even where AVX-512 runs this kernel 1.2 times faster
 COMPILE_FLAGS += kernel_definitions()  # the constants kernel.c shares with Python (gate.py)
 LINK_FLAGS = ("-shared", "-lmvec", "-lm")
+
+
+def record_flags() -> tuple[str, ...]:
+    """record.c's flags: kernel.c's without -ffast-math, and no multiply-adds (an FMA
+    rounds once where numpy rounds twice)."""
+    kept = tuple(flag for flag in COMPILE_FLAGS if flag != "-ffast-math")
+    return (*kept, "-fno-fast-math", "-ffp-contract=off")
 
 
 def _cpu_key() -> str:
@@ -78,7 +89,9 @@ def compiler() -> list[str] | None:
 
 def _key(command: list[str]) -> str:
     digest = hashlib.sha256(SOURCE.read_bytes())
-    for part in (*COMPILE_FLAGS, *LINK_FLAGS, *command, _cpu_key(), sys.platform):
+    digest.update(RECORD_SOURCE.read_bytes())
+    flags = (*COMPILE_FLAGS, "|", *record_flags(), "|", *LINK_FLAGS)
+    for part in (*flags, *command, _cpu_key(), sys.platform):
         digest.update(part.encode() + b"\0")
     return digest.hexdigest()[:16]
 
@@ -182,9 +195,11 @@ def _build(command: list[str], directory: Path, library: Path) -> None:
     try:
         with tempfile.TemporaryDirectory(dir=directory) as scratch:
             obj, built = Path(scratch) / "kernel.o", Path(scratch) / library.name
+            arithmetic = Path(scratch) / "record.o"
             for step in (
                 [*command, *COMPILE_FLAGS, "-c", str(SOURCE), "-o", str(obj)],
-                [*command, str(obj), "-o", str(built), *LINK_FLAGS],
+                [*command, *record_flags(), "-c", str(RECORD_SOURCE), "-o", str(arithmetic)],
+                [*command, str(obj), str(arithmetic), "-o", str(built), *LINK_FLAGS],
             ):
                 subprocess.run(step, check=True, capture_output=True, text=True)
             os.chmod(built, 0o700)

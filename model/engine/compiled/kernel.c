@@ -1859,6 +1859,9 @@ int masweep_advance(const Params *P, Pop *pop, Streams *rng, double *t, double t
 
 /* --- the records' sorts (model/processes/weighted.py, Sorted) ------------------------------ */
 
+/* record.c (compiled to round as numpy does): the sorted weights' midpoints. */
+void record_midpoints(const double *weights, const double *cumulative, int64_t n, double *out);
+
 #define LARGEST_TIE_GROUP 64
 
 static inline uint64_t bits_of(double x)
@@ -1908,7 +1911,7 @@ static void by_weight(int64_t *order, double *v, double *w, int64_t m, int64_t *
 static int sorted_with_ties(const double *values, const double *weights, int64_t *order,
                             int64_t n, double tie, double *out, int64_t largest)
 {
-    double *v = out, *w = out + n, *cumulative = out + 2 * n;
+    double *v = out, *w = out + n, *cumulative = out + 2 * n, *midpoints = out + 3 * n;
     for (int64_t i = 0; i < n; i++) {
         v[i] = values[order[i]];
         w[i] = weights[order[i]];
@@ -1958,18 +1961,20 @@ static int sorted_with_ties(const double *values, const double *weights, int64_t
         total += w[i];
         cumulative[i] = total;
     }
+    record_midpoints(w, cumulative, n, midpoints);
     return unequal ? 0 : 2 * given;
 }
 
 /* Sorted, after numpy's argsort `order` of `values` (a SIMD sort no C here beats): where
  * any values tied to rounding (each within relative `tie` of the next) differ in weight,
  * every group of ties is reordered by weight, stably (np.lexsort's order); then the sorted
- * values `v`, weights `w` and their running sum (np.cumsum's, sequential).  Returns 1,
+ * values `v`, weights `w`, their running sum (np.cumsum's, sequential) and the midpoints
+ * of the midpoint rule (record.c's record_midpoints).  Returns 1,
  * leaving `order` as it was, where a group of unequal ties is too large to reorder by
  * insertion here: Sorted reorders it in numpy.  Returns 2 where no group was reordered and
  * values exactly equal differ in weight: their order, which `order` decided, sets the
  * running sum's last bits (an order other than numpy's argsort must then defer to it).
- * Otherwise 0.  `out` holds 3 n: v, w, then the sum. */
+ * Otherwise 0.  `out` holds 4 n: v, w, the sum, then the midpoints. */
 int masweep_sorted(const double *values, const double *weights, int64_t *order, int64_t n,
                    double tie, double *out)
 {
@@ -2006,7 +2011,7 @@ static int64_t *kept_region(int64_t *state, int64_t capacity, int64_t region)
  * order among themselves.  The others (changed, or at indices new since) are radix sorted
  * and merged in, the kept ones first among equal values; the result is the state's order
  * for the next call.  With `given` (numpy's argsort of `values`) the state takes that order
- * instead.  The order is written to `block` (n), masweep_sorted's arrays (3 n) follow it
+ * instead.  The order is written to `block` (n), masweep_sorted's arrays (4 n) follow it
  * there, and its status is returned (0, 1 or 2; `block`'s order is then Sorted's).
  * Without `given`, returns instead -3 where no value, weight or count changed (`block`
  * untouched: the last call's answer stands); -2 where more than `most` values changed (the

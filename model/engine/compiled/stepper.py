@@ -200,6 +200,9 @@ def library():
         lib.masweep_kept_sorted.argtypes += [ctypes.c_void_p, ctypes.c_int64, ctypes.c_void_p]
         lib.masweep_sorted_all.restype = ctypes.c_int
         lib.masweep_sorted_all.argtypes = lib.masweep_sorted.argtypes
+        lib.masweep_sums.restype = None
+        lib.masweep_sums.argtypes = [ctypes.c_void_p] * 2 + [ctypes.c_int64] * 2
+        lib.masweep_sums.argtypes += [ctypes.c_void_p]
         lib.masweep_kept_state_words.restype = ctypes.c_int64
         lib.masweep_kept_state_words.argtypes = [ctypes.c_int64]
         lib.masweep_scratch_bytes.restype = ctypes.c_int64
@@ -245,21 +248,46 @@ def _address(array) -> int:
 
 def sorted_pass(values, weights, order, tie: float):
     """model.processes.weighted.Sorted's arrays from any ascending `order` (reordered in
-    place where ties differ in weight): sorted values, weights and their running sum, in
-    one pass of kernel.c instead of a dozen numpy calls, with whether that order decided
-    the weights' order among values exactly equal (no group of ties was reordered, and
-    such values differ in weight): (arrays, decided).  None where the library is
-    unavailable or a group of unequal ties is too large for it (Sorted then does it)."""
+    place where ties differ in weight): sorted values, weights, their running sum and its
+    midpoints, in one pass of kernel.c instead of a dozen numpy calls, with whether that
+    order decided the weights' order among values exactly equal (no group of ties was
+    reordered, and such values differ in weight): (arrays, decided).  None where the
+    library is unavailable or a group of unequal ties is too large for it (Sorted then
+    does it)."""
     lib = library()
     if lib is None or values.dtype != np.float64 or weights.dtype != np.float64:
         return None
     values, weights = np.ascontiguousarray(values), np.ascontiguousarray(weights)
     n = len(values)
-    out = np.empty((3, n))  # one address for the three results
+    out = np.empty((4, n))  # one address for the four results
     status = lib.masweep_sorted(
         _address(values), _address(weights), _address(order), n, tie, _address(out)
     )
     return None if status == 1 else (out, status == 2)
+
+
+def sums_of_products(pairs):
+    """model.processes.weighted.sums_of_products in one pass of record.c (the same bits):
+    np.sum(a * b), or np.sum(a) where b is None, for each pair (a, b) of equally long
+    contiguous numpy arrays of doubles.  None where the library is unavailable or an
+    array is not such an array."""
+    lib = library()
+    n = len(pairs[0][0])
+    arrays = [x for pair in pairs for x in pair if x is not None]
+    if lib is None or not all(
+        isinstance(x, np.ndarray)
+        and x.dtype == np.float64
+        and x.ndim == 1
+        and len(x) == n
+        and x.flags.c_contiguous
+        for x in arrays
+    ):
+        return None
+    a = (ctypes.c_void_p * len(pairs))(*(_address(x) for x, _ in pairs))
+    b = (ctypes.c_void_p * len(pairs))(*(None if y is None else _address(y) for _, y in pairs))
+    out = np.empty(len(pairs))
+    lib.masweep_sums(a, b, len(pairs), n, _address(out))
+    return out
 
 
 class KeptPass:
@@ -291,7 +319,7 @@ class KeptPass:
         if not few_changed:  # the kept order dropped: keeping it costs a fifth of the pass
             if self._state is not None:
                 self._state[0] = 0
-            order, out = np.argsort(values), np.empty((3, n))
+            order, out = np.argsort(values), np.empty((4, n))
             status = lib.masweep_sorted_all(
                 _address(values), _address(weights), _address(order), n, TIE, _address(out)
             )
@@ -300,7 +328,7 @@ class KeptPass:
             self._capacity = max(2 * n, 64)
             self._state = np.zeros(lib.masweep_kept_state_words(self._capacity), dtype=np.int64)
             self._at = self._state.ctypes.data
-        block = np.empty(4 * n, dtype=np.int64)  # the order, then the three arrays
+        block = np.empty(5 * n, dtype=np.int64)  # the order, then the four arrays
         at = _address(values), _address(weights), n
         tail = int(self.MOST_CHANGED * n), TIE, self._at, self._capacity, _address(block)
         status = lib.masweep_kept_sorted(*at, None, *tail)
@@ -312,7 +340,7 @@ class KeptPass:
             return UNCHANGED
         if status == -1:
             return None
-        arrays = None if status == 1 else (block[n:].view(np.float64).reshape(3, n), status == 2)
+        arrays = None if status == 1 else (block[n:].view(np.float64).reshape(4, n), status == 2)
         return block[:n], arrays, kept
 
 

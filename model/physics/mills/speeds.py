@@ -28,13 +28,21 @@ def caught_speed_atoms(mill) -> np.ndarray | None:
     if kind == "granular":
         return _granular_atoms()
     ratio = shaker.gap_ratio(mill.vial_length, mill.ball_radius, mill.stroke)
-    speeds = shaker.impacts(round(ratio, 12), mill.restitution).speeds
-    return _weighted_atoms(speeds / speeds.mean())
+    return _shaker_atoms(round(ratio, 12), mill.restitution)
 
 
 def mean_square_speed_factor(atoms) -> float:
     """<s^2> over collisions: with atoms weighted by s, it is the atoms' plain mean."""
     return 1.0 if atoms is None else float(np.mean(atoms))
+
+
+@functools.lru_cache(maxsize=256)  # an engine asks three times (set-up, kernel, outputs)
+def _shaker_atoms(gap_ratio: float, restitution: float) -> np.ndarray:
+    """The atoms of a shaker's caught speeds (read-only: shared by every caller)."""
+    speeds = shaker.impacts(gap_ratio, restitution).speeds
+    atoms = _weighted_atoms(speeds / speeds.mean())
+    atoms.flags.writeable = False
+    return atoms
 
 
 def _weighted_atoms(values: np.ndarray) -> np.ndarray:
