@@ -11,6 +11,10 @@ class ParameterError(ValueError):
         self.path = path
         self.message = message
 
+    def __reduce__(self):
+        # rebuilt from both fields where it crosses to another process (a worker's error)
+        return type(self), (self.path, self.message)
+
 
 #: Up to this many valid names an unknown-name error lists them all; beyond, the nearest few.
 MAX_LISTED = 12

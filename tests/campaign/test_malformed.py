@@ -7,6 +7,7 @@ file and holding its fragment, print no traceback and write nothing.  To hold an
 command to the same contract, add its arguments to COMMANDS.
 """
 
+import pickle
 import subprocess
 from pathlib import Path
 
@@ -14,6 +15,7 @@ import pytest
 from support.command import masweep
 from typer.testing import CliRunner
 
+from model.config.errors import ParameterError
 from sweep.cli import app
 
 MALFORMED = Path(__file__).parent / "malformed"
@@ -75,3 +77,13 @@ def test_installed_command_reports_a_missing_file_in_one_line(tmp_path):
     run = run_installed(["validate", "no-such-campaign.toml"], tmp_path)
     assert run.returncode == 2
     assert run.stderr == "no-such-campaign.toml: cannot read the file: No such file or directory\n"
+
+
+def test_a_parameter_error_crosses_to_another_process_whole():
+    """A worker's error reaches the parent with its message: pickled and rebuilt, it keeps
+    its path and text (its two-argument constructor once made unpickling fail, and a
+    process pool report a broken pool instead)."""
+    error = pickle.loads(pickle.dumps(ParameterError("scene.milling_time", "has no unit")))
+    assert isinstance(error, ParameterError)
+    assert (error.path, error.message) == ("scene.milling_time", "has no unit")
+    assert str(error) == "scene.milling_time: has no unit"
