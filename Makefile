@@ -26,7 +26,7 @@ bench: $(STAMP)
 # first Ni-Y2O3 scene: 0.5 vol% oxide, the minor species by mass and by number).
 accuracy: $(STAMP)
 	$(BIN)/masweep accuracy campaigns/cu-spex.toml --out results/accuracy
-	$(BIN)/masweep accuracy campaigns/ni-y2o3-ods.toml --scene 53e18dd4e616ad6a --out results/accuracy-ni-y2o3
+	$(BIN)/masweep accuracy campaigns/ni-y2o3-ods.toml --scene 34d70ed1ccc69db9 --out results/accuracy-ni-y2o3
 
 campaign: $(STAMP)
 	$(BIN)/masweep run campaigns/cu-spex.toml

@@ -267,20 +267,23 @@ class Engine:
         return trapping_weights(major, held, deformed_zone_radius(alpha0, mill.ball_radius))
 
     def _size_order(self):
-        """Neighbours to merge pairwise: particles sorted by main species, then volume.
+        """Neighbours to merge pairwise: particles sorted by main species, then impurity
+        class, then volume, so that a merge does not spread one particle's share of another
+        species over a pure one (docs/model.md 3.5).
 
         With multiplicities, one order per main species, the most numerous first (equal
         shares among the species still found as the main one of particles), each sorted by
         multiplicity, then impurity class, then volume (Population._merge_classes): the
-        pieces a step splits off pile up in the heavier species, not in the others, and a
-        merge does not spread one particle's share of another species over a pure one
-        (docs/model.md 3.5)."""
+        pieces a step splits off pile up in the heavier species, not in the others."""
         pop = self.pop
-        main = np.argmax(pop["composition"], axis=1) if "composition" in pop else np.zeros(pop.n)
+        if "composition" not in pop:
+            main = purity = np.zeros(pop.n, dtype=int)
+        else:
+            main = np.argmax(pop["composition"], axis=1)
+            purity = impurity_class(pop["composition"], main)
         if MULTIPLICITY not in pop:
-            return np.lexsort((pop.volume, main))
+            return np.lexsort((pop.volume, purity, main))
         counts = np.bincount(main, minlength=self.species)
-        purity = impurity_class(pop["composition"], main) if "composition" in pop else main
         return (
             members[np.lexsort((pop.volume[members], purity[members], pop[MULTIPLICITY][members]))]
             for s in np.argsort(-counts, kind="stable")

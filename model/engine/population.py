@@ -25,11 +25,9 @@ target/2 and 2 target (docs/model.md, "Population scheme"):
 import numpy as np
 
 #: Arrays holding per-particle amounts (they add in a merge); every other array is
-#: intensive and merges as the volume-weighted mean (multiplicity: of equal values).
+#: intensive, and a merge keeps the larger member's (Population._absorb).
 EXTENSIVE = ("volume",)
 MULTIPLICITY = "multiplicity"
-#: The shape factor: a merge keeps the larger member's (Population._absorb).
-SHAPE = "shape"
 #: Species volume fractions: a merge keeps the species volumes, so their mean by volume.
 COMPOSITION = "composition"
 
@@ -162,7 +160,7 @@ class Population:
         first, second = np.concatenate(first), np.concatenate(second)
         if not len(first):
             return False
-        self._absorb(first, second, mean=True, one_state=True)
+        self._absorb(first, second, mean=True)
         multiplicity[first] *= 2.0
         self.remove(second)
         self.normalise()
@@ -192,15 +190,15 @@ class Population:
         self.remove(np.concatenate((second, [third])) if self.n % 2 else second)
         self.weight *= 2.0
 
-    def _absorb(self, into, other, mean=False, one_state=False) -> None:
+    def _absorb(self, into, other, mean=False) -> None:
         """Put the particles `other` into `into`: volumes added (or averaged, `mean`), species
-        volumes likewise, the shape factor the larger member's, every other state the
-        volume-weighted mean (or, `one_state`, the larger member's too).  A shape is one
-        particle's: the mean of a flake's and a nearly round one's describes neither, and
-        where merges are frequent (the pieces of equal shares) averaged shapes biased the
-        welds; so did averaged strains and hardness the fractures (docs/model.md 3.5).
-        Neighbours in volume differ little in size, so which of them lends its state is
-        nearly a coin toss."""
+        volumes likewise (so the composition is the volume-weighted mean), and every other
+        state the larger member's.  A state is one particle's: the mean shape of a flake and
+        a nearly round particle describes neither, the mean strain of a particle near
+        fracture and one just formed delays the one fracture more than it hastens the
+        other, and both biased the welds and fractures where merges are frequent
+        (docs/model.md 3.5).  Neighbours in volume differ little in size, so which of them
+        lends its state is nearly a coin toss."""
         volume = self._arrays["volume"]
         share = volume[other] / (volume[into] + volume[other])
         larger = volume[other] > volume[into]
@@ -208,10 +206,10 @@ class Population:
             if name in EXTENSIVE:
                 total = array[into] + array[other]
                 array[into] = 0.5 * total if mean else total
-            elif name == SHAPE or (one_state and name != COMPOSITION):
+            elif name != COMPOSITION:
                 chosen = np.reshape(larger, np.shape(larger) + (1,) * (array.ndim - 1))
                 array[into] = np.where(chosen, array[other], array[into])
-            else:  # composition (species volume fractions) and every intensive state
+            else:  # the composition: species volumes kept
                 weight = np.reshape(share, np.shape(share) + (1,) * (array.ndim - 1))
                 array[into] = mix(array[into], array[other], weight)
 

@@ -17,48 +17,48 @@ from sweep.campaign import load_campaign
 
 ROOT = Path(__file__).resolve().parents[2]
 
-#: Computed at MODEL_VERSION below (0.6.5: merges of particles with weights of their own
-#: pair them within an impurity class; results by number unchanged).
-PINNED_VERSION = "0.6.5"
+#: Computed at MODEL_VERSION below (0.6.6: merges pair particles within an impurity class
+#: and keep the larger member's state).
+PINNED_VERSION = "0.6.6"
 #: In the order `masweep expand` lists the scenes; whitespace-separated.
 IDS = {
     "campaigns/al-pca.toml": """
-        d9bb46d42e58335e 729e8d9b3770f5b1 6ebe92eacdd914f9 9b81b4ca16eaa5eb
+        d34bbd508c825395 5b2a344e40ab9f6e fc519970eb1c0898 65dc2fdeaa85cb6d
     """.split(),
     "campaigns/cu-nb-attritor.toml": """
-        3ae08531f199aae1 a21e4460c6e80929 47ffc0fe0f253569
+        b241848e80260428 778adc313aa06947 ce3ac0cf6cb12609
     """.split(),
     "campaigns/cu-spex.toml": """
-        86e2f14811789fdb 90b2715b863e8b10 ced9d27b334f913a 7c99206536af0071 8e5623a477d36a59
-        152dc0ad81ffb161 5f7935a707f77049 01671f09d26eef72 238ef248e4d230a0 46468c45eaaebde6
-        70c58fcc96474900 3eee976ed854d3b6 b9a6ec60777cd059 d65b687bcf7f9504 35c316e8338dcfc9
-        4af705b4fbbb34fd 80f3dd4baf139c0a 7989d990d9245662 93cf28f5eab65ced c2a5fa07af6b4ad0
-        460f7ac9f81ad19d 5615a11e4676fbfc 0c30a2f3e551b25c 7c16f8c8ed48c628 71cbc2ea93258e35
-        5e7873c4b531b82b e7cdf43a1ee5bb58 690ec88fbe6ff8b2 741464bb961ffde4 2487b6fa26a3558f
-        dd446d4183bb510c 9ec44082e5f24054 34681dda388efbc7 54466631b52348a3 10272ad615f110c3
-        6e46be63bcf40471 1e56e0b2c4e5c623 5da2ab1c16acb70f eb611c6631c3b154 029161edd93e0ee0
-        a2879ae4a3ee3937 c273a32a8f8a947e d9228371f8c549da e1f5275729c692c6 df80e2a339ce3548
-        0f8a2da3d7e8c137 6330f62000ba9e5e f9477a0c07fd3c49 00b4cd22d3a596d8 924c1f4d83d60490
-        d2685f558f469256 adb7f34297a62360 a6a4f57a7583c579 3bf50445ddfe38e5 bbb346e17089bef9
-        f113934a706e8877 60a5f4f4a4d5abb8 2eae2e01039f9af8 f2f89de2c3bd65c4 2fd6ad49a7a71c34
-        3b781b973fe4f195 73644ddb9810bd1e b74be74437db3d98 56737f68de6a5479 c75a813fb3f3a34b
-        eecacf24a3f9435f 72b616f7edfcfe8f a556986d8d14de8a 5c5a308fe59f92fc a3d1df1632573b40
-        f118a8038b2216af 3b1332e35921b112
+        8ca8a7e4711ada63 5ed42d398aec1084 57d3dc776a657d58 867d207611ea0f21 39e492511f81fa25
+        8d46d32c77983cb2 3a9918c18a5d8592 a1db653bf3bba7be 163d317319135222 a88863c4a65b8c1b
+        9e30916657c965d6 0037f3b1ac0052f5 c08e01024498e799 19f27b827e244579 d4c326cb1f1e9d98
+        9920257567d9a2fc 36d74403271487cd d481b98ff651f755 2f6486c854757b26 924a85fe5826763b
+        8ac4e213db2abfea d557119b468183ba 6a79d796faf14c0c c9e0c6acd75c38a1 21b0098cd425dc7f
+        acecdedc561fb813 a699abca9655c262 f177ffa424aba44b 2b5fc8196326a7e1 5d383898745c77ab
+        f9669066db5b36d7 80dc072705a2ce66 ec5dda42e32d6403 23d8b1975b05e212 4407136c758d5070
+        7a6e68efc13b5e13 f986d086b3e19be9 e51bfd0d4f1bebd5 e49a93f08b221ddb 83282866f444eacb
+        a9d29c03a673caae f6e027200470fe53 d111d7f69682f52f f3ac4cedcd2f8714 d59d3b4dc1af021b
+        1c81244314076406 c0869f9a057b8c5e 8fa30b79dd4fc8c8 0ecc23e714068a24 f6873f562a5f5377
+        0f9903405a266833 8c2224914df482bd 8814bc9e9dc255e7 b7aaba94751732a0 e0f1bda8a45319ef
+        260fdb351d351ba9 5ebce63fac0dadd0 d19847e3aa4bdc5d b86ee97ea2967efc 1b5990326822ded5
+        fc0808194769737c 70a21305bde0f877 a49d9ed4bbf090e1 34d712fa09c7dee2 9438e44032373b8c
+        b82cd23553092653 28c4032aa1579e6e 978c12361de367df 0bff82920ce1ff59 2c370ac0cfe035dd
+        34373d947ac199bf fa1bc8f70f44e68b
     """.split(),
     "campaigns/hardening-only.toml": """
-        3d9558e9fb844f30 1eaee051eeb20f35 a9984697326bf9de 04d31d8865537bfd ab69b727257be2b1
-        77291fc578511c79 d4497ce429582bc5 2644bd1f6bd1509f a2c5d5d670449e0a
+        91a05ddb6acd35f7 714624402e845af3 27b69facc7d88729 fdbf10d1cb9f59c2 72c4a6d49e71f768
+        dab0af559de3daf4 068076a137081c73 1f7d0d8fbd267cbc af809aef3cdb1877
     """.split(),
     "campaigns/ni-y2o3-ods.toml": """
-        53e18dd4e616ad6a ac5ee228090eeac6 4d23d79670167284 8b6d91b6d7dbf531 dd0381b41e101076
-        803faac0a0466fa2
+        34d70ed1ccc69db9 019d77a79ddc5388 4ed55569ff071f60 91293518b7ac078d ea65185b18a0c781
+        d313298e3eb3a46f
     """.split(),
     "campaigns/planetary-balls.toml": """
-        6617f3a668f722d0 015559e4b3a5c7e9 98ec8865220f7058 eaa2d4693222ea8c 70f21aa55fccd745
-        692201d72d4b134a 535e8f7570d082fa d0f4633741553d84 5e70fa91b9620e59
+        a0a9d808ed716db6 13fa4c3a5c7fa870 36dd3a7ce7664422 5a110026ae8fd8ec 84f657cb1423c653
+        f9ba482cc0c6475a 06a6e6cd3ebb26c2 57425cf1931e0195 e7d7858673f54710
     """.split(),
     "campaigns/smoke.toml": """
-        dbd0f2b1db470458 c26062e6916407a1 33ba2e3660629fd1 c84b42a9c0b97e91
+        673ba3779e7af380 d971269fcf11b709 970c2ae756714809 1a03b5b9393d0a2a
     """.split(),
 }
 

@@ -298,10 +298,11 @@ def test_merging_neighbours_keeps_species_volume_and_count():
     assert np.all((pop["shape"] > 0.1 - 1e-12) & (pop["shape"] <= 1))
 
 
-def test_a_merge_keeps_the_larger_members_shape_and_averages_the_rest():
-    """A shape factor is one particle's: the merged particle takes its larger member's, not
-    the mean (which would turn a flake and a round particle into two middling ones); an
-    intensive state such as hardness is the volume-weighted mean."""
+def test_a_merge_keeps_the_larger_members_state():
+    """A state is one particle's: the merged particle takes its larger member's shape factor
+    and hardness, not the means (which would turn a flake and a round particle into two
+    middling ones, and a hard particle and a soft one into two of middling hardness); the
+    volume is the mean, so that mass stays exact."""
     pop = Population(4, 1, weight=1.0)
     pop.allocate("volume", [1.0, 3.0, 2.0, 2.0], "test")
     pop.allocate("shape", [0.2, 0.9, 0.5, 0.7], "test")
@@ -310,7 +311,7 @@ def test_a_merge_keeps_the_larger_members_shape_and_averages_the_rest():
     assert pop.n == 2 and pop.weight == 2.0
     np.testing.assert_array_equal(pop.volume, [2.0, 2.0])  # the mean particle
     np.testing.assert_array_equal(pop["shape"], [0.9, 0.5])  # the larger's; a tie: the first's
-    np.testing.assert_allclose(pop["hardness"], [(1 + 3 * 2) / 4, (3 * 2 + 5 * 2) / 4])
+    np.testing.assert_array_equal(pop["hardness"], [2.0, 3.0])
 
 
 def test_remove_fills_holes_from_the_end():

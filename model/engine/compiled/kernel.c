@@ -418,11 +418,9 @@ static int64_t dead_list(const unsigned char *dead, int64_t n, int64_t *list)
     return gone;
 }
 
-/* Population._absorb for one pair: `other` into `into`; the shape factor (arrays_of puts it
- * second: every population has one) is the larger member's, and with `one_state` every
- * state but the composition. */
-#define SHAPE_ARRAY 1
-static void absorb(const Arrays *arrays, int64_t into, int64_t other, int mean, int one_state)
+/* Population._absorb for one pair: `other` into `into`; every state but the volume and the
+ * composition (species volumes kept) is the larger member's. */
+static void absorb(const Arrays *arrays, int64_t into, int64_t other, int mean)
 {
     double *volume = arrays->of[0];
     double share = volume[other] / (volume[into] + volume[other]);
@@ -432,7 +430,7 @@ static void absorb(const Arrays *arrays, int64_t into, int64_t other, int mean, 
     for (int i = 1; i < arrays->count; i++) {
         const int64_t w = arrays->width[i];
         double *a = arrays->of[i];
-        if (i == SHAPE_ARRAY || (one_state && i != arrays->composition)) {
+        if (i != arrays->composition) {
             for (int64_t s = 0; s < w; s++)
                 a[into * w + s] = larger ? a[other * w + s] : a[into * w + s];
             continue;
@@ -485,38 +483,57 @@ static void argsort_volume(const double *volume, int64_t n, int64_t *order, uint
     if (sorted != order) memcpy(order, sorted, (size_t)n * sizeof(int64_t));
 }
 
-/* Engine._size_order: np.lexsort((volume, main species)), the main species being the
- * first largest share of the composition (np.argmax). */
+/* engine.impurity_class as a bucket, 0 for PURE and 1 + its exponent + 1074 otherwise: the
+ * share 1 - c_main is a double in (0, 1], whose frexp exponent lies in [-1073, 1]. */
+#define IMPURITY_BUCKETS 1078
+static int impurity_bucket(const double *composition, int64_t main)
+{
+    const double impurity = composition ? 1.0 - composition[main] : 0.0;
+    int exponent = 0;
+    if (!(impurity > 0.0)) return 0;
+    frexp(impurity, &exponent);
+    return 1 + exponent + 1074;
+}
+
+/* A stable counting sort of `order` (n long) by `bucket` of each particle, below `buckets`;
+ * `count` is buckets + 1 long, `spare` n long. */
+static void sort_by_bucket(int64_t *order, int64_t n, const int64_t *bucket, int64_t buckets,
+                           int64_t *count, int64_t *spare)
+{
+    memset(count, 0, (size_t)(buckets + 1) * sizeof *count);
+    for (int64_t j = 0; j < n; j++) count[bucket[order[j]] + 1]++;
+    for (int64_t b = 1; b <= buckets; b++) count[b] += count[b - 1];
+    for (int64_t j = 0; j < n; j++) spare[count[bucket[order[j]]]++] = order[j];
+    memcpy(order, spare, (size_t)n * sizeof(int64_t));
+}
+
+/* Engine._size_order: np.lexsort((volume, impurity class, main species)), the main species
+ * being the first largest share of the composition (np.argmax). */
 static int size_order(const Params *P, const Pop *pop, int64_t *order)
 {
     const int64_t n = pop->n, S = P->species;
     uint64_t *key = malloc((size_t)n * sizeof(uint64_t)), *spare_key = malloc((size_t)n * 8);
     int64_t *spare = malloc((size_t)n * sizeof(int64_t));
     int64_t *main = S > 1 ? malloc((size_t)n * sizeof(int64_t)) : NULL;
-    if (!key || !spare_key || !spare || (S > 1 && !main)) {
-        free(key), free(spare_key), free(spare), free(main);
+    int64_t *purity = S > 1 ? malloc((size_t)n * sizeof(int64_t)) : NULL;
+    int64_t *count = S > 1 ? malloc((IMPURITY_BUCKETS + 1) * sizeof(int64_t)) : NULL;
+    if (!key || !spare_key || !spare || (S > 1 && (!main || !purity || !count))) {
+        free(key), free(spare_key), free(spare), free(main), free(purity), free(count);
         return ERR_MEMORY;
     }
     argsort_volume(pop->volume, n, order, key, spare_key, spare);
-    if (S > 1) { /* a stable counting sort of that order by main species */
-        int64_t *count = calloc((size_t)S + 1, sizeof(int64_t));
-        if (!count) {
-            free(key), free(spare_key), free(spare), free(main);
-            return ERR_MEMORY;
-        }
+    if (S > 1) { /* stable counting sorts of that order by impurity class, then main species */
         for (int64_t i = 0; i < n; i++) {
             const double *c = pop->composition + i * S;
             int64_t best = 0;
             for (int64_t s = 1; s < S; s++) best = c[s] > c[best] ? s : best;
             main[i] = best;
-            count[best + 1]++;
+            purity[i] = impurity_bucket(c, best);
         }
-        for (int64_t s = 1; s <= S; s++) count[s] += count[s - 1];
-        for (int64_t j = 0; j < n; j++) spare[count[main[order[j]]]++] = order[j];
-        memcpy(order, spare, (size_t)n * sizeof(int64_t));
-        free(count);
+        sort_by_bucket(order, n, purity, IMPURITY_BUCKETS, count, spare);
+        sort_by_bucket(order, n, main, S, count, spare);
     }
-    free(key), free(spare_key), free(spare), free(main);
+    free(key), free(spare_key), free(spare), free(main), free(purity), free(count);
     return OK;
 }
 
@@ -528,12 +545,12 @@ static int merge_neighbours(const Params *P, Pop *pop, Work *w)
     int64_t m = n;
     if (n % 2) {
         m = n - 1;
-        absorb(&w->arrays, order[m - 1], order[m], 0, 0);
+        absorb(&w->arrays, order[m - 1], order[m], 0);
         pop->merged_away += pop->weight;
         w->dead[order[m]] = 1;
     }
     for (int64_t i = 0; i < m; i += 2) {
-        absorb(&w->arrays, order[i], order[i + 1], 1, 0);
+        absorb(&w->arrays, order[i], order[i + 1], 1);
         w->dead[order[i + 1]] = 1;
     }
     remove_dead(pop, &w->arrays, w->dead, list, dead_list(w->dead, n, list));
@@ -568,23 +585,11 @@ static int merge_classes(Pop *pop, Work *w, const int64_t *order, int64_t count)
         }
     }
     if (pairs == 0) return NOTHING_TO_MERGE; /* every class holds one particle */
-    for (int64_t q = 0; q < pairs; q++) absorb(&w->arrays, first[q], second[q], 1, 1);
+    for (int64_t q = 0; q < pairs; q++) absorb(&w->arrays, first[q], second[q], 1);
     for (int64_t q = 0; q < pairs; q++) M[first[q]] *= 2.0;
     remove_dead(pop, &w->arrays, w->dead, list, dead_list(w->dead, n, list));
     normalise(pop);
     return OK;
-}
-
-/* engine.impurity_class as a bucket, 0 for PURE and 1 + its exponent + 1074 otherwise: the
- * share 1 - c_main is a double in (0, 1], whose frexp exponent lies in [-1073, 1]. */
-#define IMPURITY_BUCKETS 1078
-static int impurity_bucket(const double *composition, int64_t main)
-{
-    const double impurity = composition ? 1.0 - composition[main] : 0.0;
-    int exponent = 0;
-    if (!(impurity > 0.0)) return 0;
-    frexp(impurity, &exponent);
-    return 1 + exponent + 1074;
 }
 
 /* Engine._size_order with multiplicities, and the merge: the most numerous species first,
@@ -598,9 +603,11 @@ static int merge_species(const Params *P, Pop *pop, Work *w)
     double *volume = malloc((size_t)n * sizeof(double));
     uint64_t *key = malloc((size_t)n * 8), *spare_key = malloc((size_t)n * 8);
     int64_t *spare = malloc((size_t)n * 8), *purity = malloc((size_t)n * 8);
-    int64_t *buckets = calloc(IMPURITY_BUCKETS + 1, sizeof(int64_t));
+    int64_t *member_purity = malloc((size_t)n * 8);
+    int64_t *buckets = malloc((IMPURITY_BUCKETS + 1) * sizeof(int64_t));
     int status = NOTHING_TO_MERGE;
-    if (!counts || !ranking || !volume || !key || !spare_key || !spare || !purity || !buckets)
+    if (!counts || !ranking || !volume || !key || !spare_key || !spare || !purity ||
+        !member_purity || !buckets)
         status = ERR_MEMORY;
     for (int64_t i = 0; status != ERR_MEMORY && i < n; i++) {
         int64_t best = 0;
@@ -626,13 +633,12 @@ static int merge_species(const Params *P, Pop *pop, Work *w)
             count += main[i] == ranking[r];
         }
         if (count == 0) continue;
-        for (int64_t j = 0; j < count; j++) volume[j] = pop->volume[members[j]];
+        for (int64_t j = 0; j < count; j++) {
+            volume[j] = pop->volume[members[j]];
+            member_purity[j] = purity[members[j]];
+        }
         argsort_volume(volume, count, order, key, spare_key, spare);
-        memset(buckets, 0, (IMPURITY_BUCKETS + 1) * sizeof *buckets); /* stable by impurity */
-        for (int64_t j = 0; j < count; j++) buckets[purity[members[j]] + 1]++;
-        for (int b = 1; b <= IMPURITY_BUCKETS; b++) buckets[b] += buckets[b - 1];
-        for (int64_t j = 0; j < count; j++) spare[buckets[purity[members[order[j]]]]++] = order[j];
-        memcpy(order, spare, (size_t)count * sizeof(int64_t));
+        sort_by_bucket(order, count, member_purity, IMPURITY_BUCKETS, buckets, spare);
         int64_t classes[65] = {0}; /* then stable by class: multiplicity ascending */
         for (int64_t j = 0; j < count; j++)
             classes[__builtin_ctzll((uint64_t)pop->multiplicity[members[j]]) + 1]++;
@@ -645,7 +651,7 @@ static int merge_species(const Params *P, Pop *pop, Work *w)
         status = merge_classes(pop, w, order, count);
     }
     free(counts), free(ranking), free(volume), free(key), free(spare_key), free(spare);
-    free(purity), free(buckets);
+    free(purity), free(member_purity), free(buckets);
     return status;
 }
 
