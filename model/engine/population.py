@@ -14,12 +14,12 @@ The number of simulation particles `n` therefore drifts; `rescale` keeps it betw
 target/2 and 2 target (docs/model.md, "Population scheme"):
 
 - below target/2 every particle is split into two of half the weight (exact);
-- above 2 target, neighbours in (main species, multiplicity, size) are merged in pairs into
-  one of double the weight (or multiplicity) carrying their mean particle: the mean volume
-  and species volumes (so powder mass per species and the real particle count stay exact),
-  the larger member's shape factor and the volume-weighted mean of every other state.  This
-  smooths the distribution at the spacing of neighbours, a bias that falls as the
-  population grows.
+- above 2 target, neighbours in (main species, multiplicity, impurity class, size) are
+  merged in pairs into one of double the weight (or multiplicity): the mean volume and
+  species volumes (so powder mass per species and the real particle count stay exact), and
+  the larger member's every other state (a mean of two states biased the welds and
+  fractures).  The mean volume smooths the distribution at the spacing of neighbours, a
+  bias that falls as the population grows.
 """
 
 import numpy as np
