@@ -94,6 +94,9 @@ class Sorted:
     def histogram(self, edges) -> tuple[np.ndarray, float, float]:
         """Weight in each bin [e_i, e_i+1) of ascending `edges` (the last closed, as numpy's
         histogram), and the weight below the first edge and above the last."""
+        if self._histogram is not None and np.array_equal(self._histogram[0], edges):
+            counts, below, above = self._histogram[1]
+            return counts.copy(), below, above
         bounds = np.concatenate(
             (
                 np.searchsorted(self.values, edges[:-1], "left"),
@@ -103,7 +106,7 @@ class Sorted:
         cumulative = np.concatenate(([0.0], self.cumulative))
         counted = cumulative[bounds]
         result = np.diff(counted), counted[0], cumulative[-1] - counted[-1]
-        self._histogram = (edges, result)
+        self._histogram = (np.array(edges), result)
         return result[0].copy(), result[1], result[2]
 
 

@@ -20,7 +20,22 @@ compiled = pytest.mark.skipif(library() is None, reason="no C compiler: numpy's 
 
 #: Lengths about every boundary of numpy's pairwise sum: under 8 (a plain loop), blocks of
 #: up to 128 (eight running sums and a remainder), halves cut to multiples of 8 above.
-LENGTHS = (*range(0, 140), 255, 256, 257, 1000, 4095, 4096, 4097, 8191, 8192, 8193, 20001)
+LENGTHS = (
+    *range(0, 140),
+    255,
+    256,
+    257,
+    1000,
+    4095,
+    4096,
+    4097,
+    8191,
+    8192,
+    8193,
+    20001,
+    65537,
+    131072,
+)
 
 
 def _bits(values) -> np.ndarray:

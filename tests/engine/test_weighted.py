@@ -69,6 +69,26 @@ def test_the_histogram_is_numpys_with_the_weight_outside_the_bins_apart():
     assert histogram.sum() + below + above == pytest.approx(weights.sum(), rel=1e-12)
 
 
+def test_a_histogram_asked_again_is_the_same_and_its_answer_the_callers_own():
+    """A Sorted that a record reuses gives its histogram again from the first answer: the
+    same numbers for the same edges, unchanged by what a caller did to the first array, and
+    the histogram of other edges where they differ."""
+    rng = np.random.default_rng(2)
+    values, weights = 10.0 ** rng.uniform(-7, -3, 500), rng.uniform(0.1, 2.0, 500)
+    edges = np.logspace(-8, -2, 61)
+    sizes = Sorted(values, weights)
+    first, below, above = sizes.histogram(edges)
+    expected = first.copy()
+    first[:] = -1.0  # the caller's to change
+    again, below_again, above_again = sizes.histogram(edges)
+    np.testing.assert_array_equal(again, expected)
+    assert (below_again, above_again) == (below, above)
+    coarse = np.logspace(-8, -2, 7)
+    np.testing.assert_allclose(
+        sizes.histogram(coarse)[0], np.histogram(values, coarse, weights=weights)[0], rtol=1e-12
+    )
+
+
 def test_weighted_mean_stays_within_the_values():
     values = np.full(3, 0.1)
     assert weighted_mean(values, np.array([1.0, 2.0, 3.0])) == 0.1

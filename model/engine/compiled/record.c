@@ -5,7 +5,7 @@
  * bit.
  *
  * Unlike kernel.c, this file is compiled without -ffast-math, with -ffp-contract=off
- * (build.py, RECORD_FLAGS): every operation is IEEE's, in numpy's order, never fused
+ * (build.py, record_flags()): every operation is IEEE's, in numpy's order, never fused
  * into a multiply-add nor reassociated, so each result rounds as numpy's does.  No
  * transcendental function is called here: numpy's (SIMD) cube roots and exponentials are
  * not libm's to the last bit.
