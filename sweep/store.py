@@ -18,7 +18,8 @@ Layout of OUT/<campaign>/:
     campaign.nc     every finished scene combined along the sweep axes (sweep.combine), with
                     its record campaign.nc.json (size, sha256 and what it combines).
     run.log         what each run did, with the traceback of every failed scene.
-    .lock           held (flock) by the run using the folder.
+    .lock           held (flock) by the run using the folder; it records the run's pid, host,
+                    user and start time while held (RunLock, describe_lock).
 
 Every file but run.log is written to a temporary file in the same folder, flushed to disk
 (fsync), renamed over the old one, and the folder flushed in turn, so a reader, a run killed
@@ -31,14 +32,17 @@ place), so a link planted there cannot make a run write elsewhere.
 import dataclasses
 import errno
 import fcntl
+import getpass
 import hashlib
 import json
 import os
+import socket
 import threading
+import time
 import uuid
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
-from datetime import datetime
+from datetime import UTC, datetime
 from pathlib import Path
 
 import dask
@@ -506,28 +510,145 @@ def _open_own(path: Path, flags: int) -> int:
         raise StoreError(f"{path}: cannot open it: {error.strerror or error}") from None
 
 
+#: How long a run tries for a lock another process holds (s): `masweep status` holds it,
+#: shared, for an instant to see whether a run does.
+LOCK_PATIENCE = 0.2
+
+
 class RunLock:
     """An exclusive lock on a campaign folder, released when closed or when the process dies.
 
     The lock file is opened without truncating it and without following a symbolic link.
+    Once held, it records its holder (LockHolder: pid, host, user, start time) for `masweep
+    status` and for the message a second run gets; a clean release empties it again, so a
+    record in a lock that no process holds was left by a run that was killed.
     """
 
     def __init__(self, path: Path):
         self._handle = open(_open_own(path, os.O_RDWR | os.O_CREAT), "r+b")  # held for the run
+        deadline = time.monotonic() + LOCK_PATIENCE
+        while True:
+            try:
+                fcntl.flock(self._handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                if time.monotonic() < deadline:
+                    time.sleep(0.02)
+                    continue
+                self._handle.close()
+                holder = read_lock(path)[1]
+                who = f" ({holder.describe()})" if holder else ""
+                raise StoreBusy(f"another masweep run is using {path.parent}{who}") from None
         try:
-            fcntl.flock(self._handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            self._handle.close()
-            raise StoreBusy(f"another masweep run is using {path.parent}") from None
+            self._rewrite(json.dumps(dataclasses.asdict(LockHolder.this_process())) + "\n")
+        except OSError:
+            pass  # a full disk: the lock is held all the same, without its record
+
+    def _rewrite(self, text: str) -> None:
+        self._handle.seek(0)
+        self._handle.truncate()
+        self._handle.write(text.encode("utf-8"))
+        self._handle.flush()
 
     def close(self) -> None:
-        self._handle.close()
+        if not self._handle.closed:
+            try:
+                self._rewrite("")  # released cleanly: no holder to report
+            except OSError:
+                pass  # a full disk cannot empty it: the lock is released all the same
+            self._handle.close()
 
     def __enter__(self):
         return self
 
     def __exit__(self, *exc):
         self.close()
+
+
+@dataclass(frozen=True)
+class LockHolder:
+    """Who took a campaign folder's lock, as its lock file records it."""
+
+    pid: int
+    host: str
+    user: str
+    started: str  # ISO 8601, UTC
+
+    @classmethod
+    def this_process(cls) -> "LockHolder":
+        started = datetime.now(UTC).isoformat(timespec="seconds")
+        try:
+            user = getpass.getuser()
+        except (OSError, KeyError):  # no login name and no passwd entry (a container)
+            user = f"uid {os.getuid()}"
+        return cls(os.getpid(), socket.gethostname(), user, started)
+
+    def describe(self) -> str:
+        return f"pid {self.pid} of {self.user} on {self.host} since {self.started}"
+
+    def alive(self) -> bool | None:
+        """Whether its process still runs; None when it ran on another host (not checkable)."""
+        if self.host != socket.gethostname():
+            return None
+        try:
+            os.kill(self.pid, 0)
+        except ProcessLookupError:
+            return False
+        except PermissionError:  # another user's process: it exists
+            return True
+        return True
+
+
+def read_lock(path: Path) -> tuple[bool, LockHolder | None]:
+    """(whether a process holds the lock file at `path`, the holder it records).
+
+    Holding is tested by taking the lock, shared and without waiting, and letting it go at
+    once: a run that starts meanwhile waits for it (LOCK_PATIENCE).  (False, None) for no
+    lock file or an empty one.
+    """
+    try:
+        descriptor = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_CLOEXEC)
+    except OSError:
+        return False, None
+    with open(descriptor, "rb") as handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_SH | fcntl.LOCK_NB)
+            held = False
+            fcntl.flock(handle, fcntl.LOCK_UN)
+        except BlockingIOError:
+            held = True
+        text = handle.read(4096)
+    try:
+        data = json.loads(text)
+        holder = LockHolder(
+            int(data["pid"]), str(data["host"]), str(data["user"]), str(data["started"])
+        )
+    except (ValueError, TypeError, KeyError):
+        holder = None  # empty (released cleanly), or not a record masweep wrote
+    return held, holder
+
+
+def describe_lock(path: Path) -> str:
+    """One line on the lock of a campaign folder: held by a live run, stale, or free."""
+    held, holder = read_lock(path)
+    if holder is None:
+        return (
+            "held by a process that recorded no holder"
+            if held
+            else "free: no run is using the folder"
+        )
+    alive = holder.alive()
+    if held:
+        if alive is None:
+            return f"held by {holder.describe()} (another host: not checked whether it runs)"
+        state = "running" if alive else "not running: a process it started holds the lock"
+        return f"held by {holder.describe()} ({state})"
+    if alive is None:
+        return f"stale: taken by {holder.describe()}, not held now; the next run takes it over"
+    return (
+        f"stale: left by {holder.describe()}, which ended without releasing it (killed?); "
+        "the next run takes it over"
+    )
 
 
 def unique_ids(campaign: Campaign) -> list[str]:

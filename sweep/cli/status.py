@@ -1,7 +1,9 @@
 """`masweep status`: a campaign's scenes done, failed and pending, as its files show.
 
 A scene counts as done only if its file matches its record: the size always (cheap), the
-sha256 too with --verify.  Exit codes: 0; 1 if a scene file fails its check; 2 for a folder
+sha256 too with --verify.  The lock line says whether a run holds the folder (its pid, host,
+user and start time, as the lock records them, and whether it still runs on this host), or
+whether a killed run left a stale record (store.describe_lock).  Exit codes: 0; 1 if a scene file fails its check; 2 for a folder
 that is not a campaign's.
 """
 
@@ -39,7 +41,7 @@ def status(
     """
     from sweep import domain
     from sweep.index import read_index
-    from sweep.store import Store, StoreError, plural
+    from sweep.store import LOCK_NAME, Store, StoreError, describe_lock, plural
 
     if not (folder / "index.csv").exists():
         fail(f"{folder}: no index.csv here; give the folder OUT/<campaign> of a run")
@@ -67,6 +69,7 @@ def status(
         f"{folder.name}: {plural(len(rows), 'scene')}: "
         + ", ".join(f"{n} {s}" for s, n in counts.items())
     )
+    typer.echo(f"  lock: {describe_lock(folder / LOCK_NAME)}")
     from sweep.combine import check_folder_campaign
 
     if why := check_folder_campaign(folder, [row["id"] for row in rows], done):

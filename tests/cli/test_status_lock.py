@@ -1,0 +1,108 @@
+"""`masweep status` says whether a run holds the campaign's lock: who (pid, user, host and
+start time, as the lock records them), whether that process still runs, or whether a killed
+run left a stale record; a second run is told who holds the folder."""
+
+import getpass
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+
+import pytest
+from support.campaigns import make_campaign
+from typer.testing import CliRunner
+
+from sweep import execute, store
+from sweep.cli import app
+
+#: A process that takes a campaign folder's lock, says so, and waits to be ended.
+HOLDER = """
+import sys, time
+from pathlib import Path
+from sweep.store import Store
+with Store(Path(sys.argv[1])).lock():
+    print("held", flush=True)
+    time.sleep(120)
+"""
+
+
+@pytest.fixture
+def folder(tmp_path):
+    campaign = make_campaign(tmp_path, {"mill.impact_velocity": ["2 m/s", "4 m/s"]})
+    return execute.run_campaign(campaign, tmp_path / "out", scheduler="synchronous").store.root
+
+
+@pytest.fixture
+def holder(folder):
+    """A process holding `folder`'s lock; ended by the test or at its end."""
+    child = subprocess.Popen(
+        [sys.executable, "-c", HOLDER, str(folder)], stdout=subprocess.PIPE, text=True
+    )
+    assert child.stdout.readline() == "held\n"
+    yield child
+    child.kill()
+    child.wait(timeout=30)
+
+
+def lock_line(folder) -> str:
+    result = CliRunner().invoke(app, ["status", str(folder)])
+    assert result.exit_code == 0, result.output
+    lines = [line for line in result.stdout.splitlines() if line.startswith("  lock: ")]
+    assert len(lines) == 1, result.stdout
+    return lines[0].removeprefix("  lock: ")
+
+
+def recorded(child: subprocess.Popen) -> str:
+    return f"pid {child.pid} of {getpass.getuser()} on {socket.gethostname()} since "
+
+
+def test_a_finished_run_leaves_the_lock_free(folder):
+    assert lock_line(folder) == "free: no run is using the folder"
+    assert (folder / store.LOCK_NAME).read_bytes() == b""  # released cleanly: no holder
+
+
+def test_status_names_a_live_holder_and_a_second_run_is_told_who_it_is(folder, holder):
+    line = lock_line(folder)
+    assert line.startswith(f"held by {recorded(holder)}") and line.endswith(" (running)"), line
+    started = line.removeprefix(f"held by {recorded(holder)}").removesuffix(" (running)")
+    assert started.endswith("+00:00") and started[:4].isdigit()  # ISO 8601, UTC
+    record = json.loads((folder / store.LOCK_NAME).read_text())
+    assert record == {
+        "pid": holder.pid,
+        "host": socket.gethostname(),
+        "user": getpass.getuser(),
+        "started": started,
+    }
+    with pytest.raises(store.StoreBusy) as busy:
+        store.Store(folder).lock()
+    assert str(busy.value) == f"another masweep run is using {folder} ({line[8:-10]})"
+    # looking did not take the lock from the holder
+    assert lock_line(folder).startswith(f"held by {recorded(holder)}")
+
+
+def test_a_lock_left_by_a_killed_run_is_stale_and_the_next_run_takes_it_over(folder, holder):
+    holder.send_signal(signal.SIGKILL)
+    holder.wait(timeout=30)
+    line = lock_line(folder)
+    assert line.startswith(f"stale: left by {recorded(holder)}"), line
+    assert line.endswith("which ended without releasing it (killed?); the next run takes it over")
+    with store.Store(folder).lock():  # taken over: it now records this process
+        assert lock_line(folder).startswith(f"held by pid {os.getpid()} ")
+    assert lock_line(folder) == "free: no run is using the folder"
+
+
+def test_a_holder_on_another_host_is_not_checked(folder):
+    other = {"pid": 1, "host": "node-17", "user": "someone", "started": "2026-01-02T03:04:05+00:00"}
+    with store.Store(folder).lock():
+        (folder / store.LOCK_NAME).write_text(json.dumps(other))
+        assert lock_line(folder) == (
+            "held by pid 1 of someone on node-17 since 2026-01-02T03:04:05+00:00 "
+            "(another host: not checked whether it runs)"
+        )
+    (folder / store.LOCK_NAME).write_text(json.dumps(other))  # as a run killed there leaves it
+    assert lock_line(folder) == (
+        "stale: taken by pid 1 of someone on node-17 since 2026-01-02T03:04:05+00:00, not held "
+        "now; the next run takes it over"
+    )
