@@ -32,6 +32,11 @@ A scene's task runs the engine, writes scenes/<id>.nc atomically and returns onl
 others.  Results reach the store in whatever order they finish, but campaign.nc is built
 from the scene files by their place in the campaign (sweep.combine.combine), so it is
 bit-identical whatever the scheduler or the number of workers.
+
+Ctrl-C reaches this process's main thread (the local cluster's workers have SIGINT blocked,
+_sigint_blocked): nothing more is submitted, the executor shuts down (the local cluster
+closes; the threads' scenes are asked to stop, LocalExecutor), and the run takes in what was
+stored meanwhile and says how many scenes it kept (Interrupted).
 """
 
 import functools
@@ -46,11 +51,12 @@ import time
 import traceback
 import uuid
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import ExitStack, contextmanager, nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from model.engine import run_scene
+from model.engine import Stopped, run_scene
 from model.engine.engine import expected_cost
 from sweep import domain, store
 from sweep.campaign import Campaign
@@ -103,14 +109,23 @@ def check_workers(workers: int | None) -> int:
 # --- the task -----------------------------------------------------------------------------
 
 
-def run_scene_task(scene, scene_id: str, path: str, runner: Callable = run_scene) -> SceneSummary:
-    """Run one scene and store its dataset; runs on a worker.  Never raises an Exception."""
+def run_scene_task(
+    scene, scene_id: str, path: str, runner: Callable = run_scene, stop: Callable | None = None
+) -> SceneSummary:
+    """Run one scene and store its dataset; runs on a worker.
+
+    `runner(scene, stop=stop)` is the engine's run_scene or stands in for it (tests); `stop`
+    (LocalExecutor's) abandons the run between output records.  Raises only Stopped, for a
+    run so abandoned, which stores nothing; any other exception is a "failed" summary.
+    """
     start = time.perf_counter()
     try:
-        ds = runner(scene)
+        ds = runner(scene, stop=stop)
         wall_time = time.perf_counter() - start
         ds.attrs["wall_time_s"] = wall_time
         return store.store_scene(ds, Path(path), store.summarise(ds, scene_id, wall_time))
+    except Stopped:
+        raise
     except Exception as exc:
         return store.failure(scene_id, exc, traceback.format_exc(), time.perf_counter() - start)
 
@@ -124,23 +139,48 @@ def _import_engine() -> None:
 
 
 class LocalExecutor:
-    """dask's synchronous or threaded scheduler; results are handed over in this thread."""
+    """dask's synchronous scheduler, or (`threads`) its threaded one on a pool of that many
+    threads; results are handed over in this thread.
 
-    def __init__(self, get: Callable, **options):
-        self._get = get
-        self._options = options
+    Threads cannot be killed, and a Ctrl-C reaches only this thread: when run() ends by an
+    exception (KeyboardInterrupt), it asks the scenes still running to stop (the `stop` each
+    task is given, which the engine asks before each output interval) and waits for their
+    threads, which end within one output interval, storing nothing (run_scene_task).  So
+    when run() returns or raises, what is on disk is final: the scenes that finished, whole
+    (sweep.store writes a file under its name only by a rename), and nothing of the others.
+    """
 
-    def run(self, tasks: dict[str, Callable[[], SceneSummary]], on_result: Callable) -> None:
+    def __init__(self, threads: int | None = None):
+        self.threads = threads
+
+    def run(self, tasks: dict[str, Callable[..., SceneSummary]], on_result: Callable) -> None:
+        import dask.local
+        import dask.threaded
         from dask.callbacks import Callback
 
-        graph = {f"scene-{scene_id}": (task,) for scene_id, task in tasks.items()}
+        stop = threading.Event()
+        graph = {
+            f"scene-{scene_id}": (functools.partial(task, stop=stop.is_set),)
+            for scene_id, task in tasks.items()
+        }
 
         def posttask(key, result, *_):
             if key in graph:  # not a task some runner of its own might submit
                 on_result(result)
 
-        with Callback(posttask=posttask):
-            self._get(graph, list(graph), **self._options)
+        pool = ThreadPoolExecutor(self.threads) if self.threads else None
+        try:
+            with Callback(posttask=posttask):
+                if pool is None:
+                    dask.local.get_sync(graph, list(graph))
+                else:
+                    dask.threaded.get(graph, list(graph), pool=pool)
+        except BaseException:
+            stop.set()
+            raise
+        finally:
+            if pool is not None:  # a second Ctrl-C here ends the wait, not the threads
+                pool.shutdown(wait=True, cancel_futures=True)
 
 
 class DistributedExecutor:
@@ -174,13 +214,9 @@ def open_executor(scheduler: str, workers: int, dashboard: bool = False):
     `dashboard`: serve the local cluster's dashboard on 127.0.0.1 (a free port).
     """
     if scheduler == "synchronous":
-        import dask.local
-
-        yield LocalExecutor(dask.local.get_sync)
+        yield LocalExecutor()
     elif scheduler == "threads":
-        import dask.threaded
-
-        yield LocalExecutor(dask.threaded.get, num_workers=workers)
+        yield LocalExecutor(threads=workers)
     elif scheduler == "processes":
         from distributed import Client
 

@@ -1,5 +1,5 @@
 """The milling-time engine: a powder population carried impact by impact."""
 
-from model.engine.engine import Engine, run_scene
+from model.engine.engine import Engine, Stopped, run_scene
 
-__all__ = ["Engine", "run_scene"]
+__all__ = ["Engine", "Stopped", "run_scene"]

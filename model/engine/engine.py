@@ -22,6 +22,7 @@ import functools
 import json
 import math
 import warnings
+from collections.abc import Callable
 
 import numpy as np
 import xarray as xr
@@ -50,6 +51,10 @@ SPECIES_PROPERTIES = tuple(MATERIAL_FIELDS)
 #: Population arrays the engine allocates itself (composition with two or more species,
 #: multiplicity where the species have weights of their own).
 ENGINE_STATE = ("volume", "shape", "hardness", "composition", MULTIPLICITY)
+
+
+class Stopped(Exception):
+    """A run abandoned part-way because its caller asked it to stop (Engine.run)."""
 
 
 class Engine:
@@ -137,13 +142,19 @@ class Engine:
         """lambda (1/s) at the given coating hardness (see `catch_rate` below)."""
         return catch_rate(self.scene.mill, coating_hardness, self.mean_density)
 
-    def run(self) -> xr.Dataset:
+    def run(self, stop: Callable[[], bool] | None = None) -> xr.Dataset:
+        """The scene's trajectories.  `stop`, if given, is asked before each output interval
+        and, once it answers True, the run is abandoned (Stopped): a thread cannot be
+        killed, so the threads of a run stopped by Ctrl-C are asked to end (sweep.execute).
+        Asking changes nothing else: the results are those of a run not asked."""
         scene = self.scene
         times = output_times(scene.milling_time, scene.output_interval)
         out = self._allocate_outputs(len(times))
         self._record(out, 0)
         advance = self.stepper.advance if self.stepper is not None else self._advance
         for k in range(1, len(times)):
+            if stop is not None and stop():
+                raise Stopped(f"stopped at {times[k - 1]:g} s of {times[-1]:g} s")
             advance(times[k - 1], times[k])
             self.record_interval = times[k] - times[k - 1]
             self._record(out, k)
@@ -578,6 +589,6 @@ def output_times(milling_time: float, interval: float) -> np.ndarray:
     return times
 
 
-def run_scene(scene) -> xr.Dataset:
-    """Evolve one scene and return its trajectories as a labelled dataset."""
-    return Engine(scene).run()
+def run_scene(scene, stop: Callable[[], bool] | None = None) -> xr.Dataset:
+    """Evolve one scene and return its trajectories as a labelled dataset (`stop`: Engine.run)."""
+    return Engine(scene).run(stop)

@@ -131,13 +131,13 @@ def test_a_failing_scene_is_recorded_and_the_others_complete(tmp_path):
     assert bool(combined["d50"].sel(particle_radius=25e-6).notnull().all())
 
 
-def die_once(scene):
+def die_once(scene, stop=None):
     """Test runner: the first scene to run kills its worker process (once per campaign)."""
     marker = Path(os.environ["MASWEEP_TEST_MARKER"])
     try:
         marker.touch(exist_ok=False)
     except FileExistsError:
-        return run_scene(scene)
+        return run_scene(scene, stop)
     os._exit(1)
 
 

@@ -26,9 +26,9 @@ from model.engine import run_scene
 from sweep import execute
 from sweep.cli import app
 
-def slow_run_scene(scene):
+def slow_run_scene(scene, stop=None):
     time.sleep(0.25)
-    return run_scene(scene)
+    return run_scene(scene, stop)
 
 if __name__ == "__main__":  # worker processes are spawned: they import this file
     execute.run_campaign = functools.partial(execute.run_campaign, runner=slow_run_scene)

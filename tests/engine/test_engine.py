@@ -10,7 +10,7 @@ from support.scenes import ALL_EFFECTS, CU, CU_NB, NI_Y2O3, species
 from model.config.errors import ParameterError
 from model.config.parameters import PHYSICS_DEFAULTS, PHYSICS_FIELDS
 from model.effects import EFFECTS, PROCESS_ORDER
-from model.engine import Engine, run_scene
+from model.engine import Engine, Stopped, run_scene
 from model.engine.population import Population
 from model.engine.streams import make_streams
 from model.processes.cold_welding import ColdWelding
@@ -111,6 +111,23 @@ def test_real_particle_count_follows_welds_and_fractures():
 def test_same_scene_and_seed_give_identical_output():
     s = FULL_SCENES["cu-nb"]
     xr.testing.assert_identical(run_scene(s), run_scene(s))
+
+
+def test_a_run_asked_to_stop_ends_at_the_next_output_interval_and_one_never_asked_is_unchanged(
+    runs,
+):
+    """The stop a threads scheduler gives its scenes: asked before each output interval."""
+    s = FULL_SCENES["cu"]
+    asked = []
+
+    def stop():
+        asked.append(True)
+        return len(asked) == 3  # before the third interval
+
+    with pytest.raises(Stopped, match="stopped at 240 s of 1200 s"):
+        run_scene(s, stop)
+    assert len(asked) == 3
+    xr.testing.assert_identical(run_scene(s, lambda: False), runs["cu"])
 
 
 def test_another_seed_gives_another_realisation():

@@ -82,8 +82,8 @@ def _toml_tables(name: str, table: dict) -> list[str]:
 FAILING_RADIUS = 50e-6
 
 
-def fail_on_large_particles(scene):
+def fail_on_large_particles(scene, stop=None):
     """Test runner: the engine, except that scenes of 50 um particles raise."""
     if scene.powder[0].particle_radius == FAILING_RADIUS:
         raise RuntimeError("injected failure")
-    return run_scene(scene)
+    return run_scene(scene, stop)
