@@ -31,6 +31,10 @@ Species shares (mixtures): each species' d50 error with shares by number and wit
 shares, at the scene's own numerics, equal shares also at the particles that do the same
 work (sweep.accuracy.shares): over time, at its largest and at the final time.
 
+Resuming: each engine run is stored (under the command's OUT/runs, sweep.store) and a stored
+run that passes the store's check is reused, wall time included (study.Runner), so an
+interrupted study, run again, gives what it would have given uninterrupted.
+
 Everything is deterministic given the campaign: every run uses the campaign seed, with
 replicate numbers 0..seeds-1 at each setting and seeds..seeds+reference_seeds-1 for the
 reference (independent of the runs it is compared with).

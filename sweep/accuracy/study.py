@@ -21,6 +21,7 @@ from sweep.accuracy.statistics import (
     row_errors,
     summarise_reference,
 )
+from sweep.store import Store, load_netcdf, store_scene, summarise
 
 # --- running --------------------------------------------------------------------------------
 
@@ -36,17 +37,31 @@ class Observer:
 
 
 class Runner:
-    """Runs scenes once each (keyed by the scene's id) and reports every run requested."""
+    """Runs scenes once each (keyed by the scene's id) and reports every run requested.
 
-    def __init__(self, observer: Observer, quantities):
+    With `runs`, a Store, every engine run is stored there as it finishes (its dataset, its
+    wall time and its particle-impacts; written atomically, with its record) and a run
+    already stored is reused instead of run again, once the store finds its file fit to
+    reuse (Store.check_scene: record, size, sha256, variables): an interrupted study resumes
+    where it stopped, and gives what it would have given uninterrupted.  A reused run keeps
+    the wall time measured when it ran.  A setting's warm-up is reused only with all of its
+    timed runs: a setting with a run to time runs its warm-up again first, as a timing is
+    only fair after one.  `fresh`: run everything again (and store it anew).
+    """
+
+    def __init__(self, observer: Observer, quantities, runs: Store | None = None, fresh=False):
         self.observer = observer
         self.quantities = quantities
-        self.engine_runs = 0  # runs of the engine
+        self.runs, self.fresh = runs, fresh
+        self.engine_runs = 0  # runs of the engine the study needs (warm-ups included)
+        self.computed = 0  # of those, run by this command (the others were found stored)
+        self.unstored: list[str] = []  # why runs could not be stored (a full disk)
         self.requested = 0  # runs asked for: a repeat of an earlier run reuses its result
         self.units: dict[str, str] = {}  # quantity -> units, as the engine gives them
         self.done: dict[str, tuple[xr.Dataset, float]] = {}
-        self.impacts: dict[str, int] = {}  # scene id -> particle-impacts of its run
+        self.impacts: dict[str, int] = {}  # run key -> particle-impacts of its run
         self.measured: dict[tuple, Measurement] = {}
+        self._found: dict[str, tuple] = {}  # stored runs read, until they are taken
 
     def run(self, scene: Scene) -> tuple[xr.Dataset, float]:
         key = scene.digest()
@@ -66,29 +81,77 @@ class Runner:
             self.requested += 1 + len(replicates)
             self.observer.advance(1 + len(replicates))
             return self.measured[key]
-        warmup = self.timed(scene.with_random(replicate=replicates[0]))[1]
+        seeds = [scene.with_random(replicate=r) for r in replicates]
+        all_stored = all(s.digest() in self.done or self._stored(s) is not None for s in seeds)
+        warmup_key = WARMUP.format(key=seeds[0].digest(), replicates="-".join(map(str, replicates)))
+        warmup = self.timed(seeds[0], warmup_key, reuse=all_stored)
         self.requested += 1
         self.observer.advance(1)
-        runs = [self.run(scene.with_random(replicate=r)) for r in replicates]
+        runs = [self.run(s) for s in seeds]
         self.measured[key] = Measurement(
             trajectories=_stack([ds for ds, _ in runs], self.quantities),
             wall_times=np.array([seconds for _, seconds in runs]),
-            warmup_time=warmup,
-            particle_impacts=np.array(
-                [self.impacts[scene.with_random(replicate=r).digest()] for r in replicates]
-            ),
+            warmup_time=warmup[1],
+            particle_impacts=np.array([self.impacts[s.digest()] for s in seeds]),
         )
         return self.measured[key]
 
-    def timed(self, scene: Scene) -> tuple[xr.Dataset, float]:
+    def timed(self, scene: Scene, key: str | None = None, reuse=True) -> tuple[xr.Dataset, float]:
+        """The scene's run (stored under `key`, default its id) and its wall time."""
+        key = key or scene.digest()
         self.engine_runs += 1
-        start = time.perf_counter()
-        engine = Engine(scene)
-        ds = engine.run()
-        seconds = time.perf_counter() - start
-        self.impacts[scene.digest()] = engine.particle_impacts
+        found = self._stored(scene, key) if reuse else None
+        self._found.pop(key, None)  # read once, kept by the caller's cache
+        if found is None:
+            self.computed += 1
+            found = run_engine(scene)
+            self._store(key, *found)
+        ds, seconds, self.impacts[key] = found
         self.units = {q: trajectory(ds, q).attrs["units"] for q in self.quantities}
         return ds, seconds
+
+    def _stored(self, scene: Scene, key: str | None = None) -> tuple | None:
+        """(dataset, wall time, particle-impacts) of the run stored under `key`, if it is fit
+        to reuse; None otherwise (none stored, --fresh, or a file that fails its check)."""
+        key = key or scene.digest()
+        if self.runs is None or self.fresh:
+            return None
+        if key not in self._found:
+            self._found[key] = self._read(scene, key)
+        return self._found[key]
+
+    def _read(self, scene: Scene, key: str) -> tuple | None:
+        summary, problem = self.runs.check_scene(key, scene)
+        if problem:
+            self.runs.log(f"run {key} is run again: its file failed its check: {problem}")
+        if summary is None:
+            return None
+        ds = load_netcdf(self.runs.scene_path(key))
+        if "particle_impacts" not in ds.attrs:  # not a file of this store
+            return None
+        return ds, summary.wall_time_s, int(ds.attrs["particle_impacts"])
+
+    def _store(self, key: str, ds: xr.Dataset, seconds: float, impacts: int) -> None:
+        if self.runs is None:
+            return
+        ds.attrs.update(wall_time_s=seconds, particle_impacts=impacts)
+        try:
+            store_scene(ds, self.runs.scene_path(key), summarise(ds, key, seconds))
+        except OSError as error:  # the study goes on; a resumed one would run it again
+            self.unstored.append(f"{error.strerror or error}")
+
+
+#: The key of a setting's warm-up run: a run of its first replicate, apart from it, and
+#: one for each set of replicates measured (each measurement warms up on its own).
+WARMUP = "{key}-warmup-{replicates}"
+
+
+def run_engine(scene: Scene) -> tuple[xr.Dataset, float, int]:
+    """One run of the engine: its dataset, its wall time (s) and its particle-impacts."""
+    start = time.perf_counter()
+    engine = Engine(scene)
+    ds = engine.run()
+    return ds, time.perf_counter() - start, engine.particle_impacts
 
 
 def _stack(datasets, quantities) -> dict:
@@ -106,9 +169,9 @@ def with_velocity(scene: Scene, velocity: float) -> Scene:
 class Study:
     """The runs of one plan: measured rows against one reference."""
 
-    def __init__(self, plan: Plan, observer: Observer):
+    def __init__(self, plan: Plan, observer: Observer, runs: Store | None = None, fresh=False):
         self.plan = plan
-        self.runner = Runner(observer, plan.quantities)
+        self.runner = Runner(observer, plan.quantities, runs, fresh)
         self.seeds = tuple(range(plan.seeds))
         reference_scene = plan.scene.with_numerics(**plan.reference)
         self.reference = summarise_reference(
@@ -135,10 +198,18 @@ class Study:
         return self.row(COMBINATION, math.nan, _numerics_label(self.plan, numerics), numerics)
 
 
-def run_study(plan: Plan, observer: Observer | None = None) -> xr.Dataset:
-    """Run every setting, the reference and the common-random-numbers check; return the results."""
+def run_study(
+    plan: Plan, observer: Observer | None = None, runs: Store | None = None, fresh: bool = False
+) -> xr.Dataset:
+    """Run every setting, the reference and the common-random-numbers check; return the results.
+
+    `runs`: the store each run is kept in and, unless `fresh`, reused from (Runner).  The
+    results do not depend on which runs were reused; the attributes that describe this
+    call do: study_wall_time_s, machine, computed_runs (engine runs made by it) and, when
+    some could not be stored, unstored_runs and unstored_reason.
+    """
     start, load_at_start = time.perf_counter(), os.getloadavg()[0]
-    study = Study(plan, observer or Observer())
+    study = Study(plan, observer or Observer(), runs, fresh)
     rows = study.knob_rows()
     combinations = verified_combination(study, rows)
     crn = crn_study(plan, study.runner)
@@ -149,6 +220,10 @@ def run_study(plan: Plan, observer: Observer | None = None) -> xr.Dataset:
     ds.attrs["study_wall_time_s"] = time.perf_counter() - start
     ds.attrs["engine_runs"] = study.runner.engine_runs
     ds.attrs["requested_runs"] = study.runner.requested
+    ds.attrs["computed_runs"] = study.runner.computed  # the rest were reused from `runs`
+    if study.runner.unstored:
+        ds.attrs["unstored_runs"] = len(study.runner.unstored)
+        ds.attrs["unstored_reason"] = study.runner.unstored[0]
     ds.attrs["machine"] = _machine_note(load_at_start)
     return ds
 

@@ -1,7 +1,8 @@
 """`masweep accuracy`: the work-precision study of one scene (sweep.accuracy).
 
-Exit codes: 0 success; 2 bad input (campaign file, --scene id, output folder), reported
-in one line without a traceback.
+Exit codes: 0 success; 2 bad input (campaign file, --scene id, output folder, a folder
+another study is using), reported in one line without a traceback; 130 interrupted, saying
+how many runs are kept for the same command to resume with.
 """
 
 from pathlib import Path
@@ -14,7 +15,10 @@ from sweep.cli.errors import CampaignFile, check_out_or_exit, fail, load_or_exit
 from sweep.cli.progress import progress_bar
 from sweep.defaults import ACCURACY_QUICK_SEEDS as QUICK_SEEDS
 from sweep.defaults import ACCURACY_SEEDS as DEFAULT_SEEDS
-from sweep.defaults import REFERENCE_SEED_FACTOR
+from sweep.defaults import EXIT_INTERRUPTED, REFERENCE_SEED_FACTOR
+
+#: The folder, under --out, that keeps every run of the study for a resumed one to reuse.
+RUNS = "runs"
 
 
 class ProgressBar:
@@ -55,11 +59,19 @@ def accuracy(
         ),
     ] = None,
     quick: Annotated[bool, typer.Option("--quick", help="Few, small settings: for tests.")] = False,
+    fresh: Annotated[
+        bool, typer.Option("--fresh", help="Run every run again, not reusing OUT/runs.")
+    ] = False,
 ) -> None:
-    """Work-precision study: error against wall time for each numerical knob of the engine."""
+    """Work-precision study: error against wall time for each numerical knob of the engine.
+
+    Every run is kept in OUT/runs; the same command again reuses each one that finished
+    and passes its check, so an interrupted study loses none of them.
+    """
     from sweep.accuracy.plan import StudyError, plan_study, select_scene
     from sweep.accuracy.report import run_count, seconds, write_outputs
     from sweep.accuracy.study import run_study
+    from sweep.store import Store, StoreError, plural
 
     campaign = load_or_exit(campaign_file)
     check_out_or_exit(out)
@@ -68,9 +80,32 @@ def accuracy(
     except StudyError as error:
         fail(str(error))
     plan = plan_study(campaign, target, seeds=seeds, quick=quick)
+    runs = Store(out.absolute() / RUNS)
+    try:
+        runs.check_folder()
+        lock = runs.prepare(recompute=())  # one study at a time; stale temporaries go
+    except StoreError as error:
+        fail(str(error))
     bar = ProgressBar(plan.run_count())
-    with bar.progress:
-        ds = run_study(plan, bar)
+    with lock:
+        try:
+            with bar.progress:
+                ds = run_study(plan, bar, runs=runs, fresh=fresh)
+        except KeyboardInterrupt:
+            kept = plural(len(list(runs.scenes.glob("*.nc"))), "run")
+            fail(
+                f"interrupted: {kept} kept in {runs.root}; run the same command again to resume",
+                EXIT_INTERRUPTED,
+            )
     for path in write_outputs(ds, out):
         typer.echo(str(path))
-    typer.echo(f"{plan.campaign}: {run_count(ds)} in {seconds(ds.attrs['study_wall_time_s'])}")
+    computed = ds.attrs["computed_runs"]
+    typer.echo(
+        f"{plan.campaign}: {run_count(ds)} in {seconds(ds.attrs['study_wall_time_s'])}; "
+        f"{computed} run now, {ds.attrs['engine_runs'] - computed} reused from {runs.root}"
+    )
+    if "unstored_runs" in ds.attrs:
+        typer.echo(
+            f"  {plural(ds.attrs['unstored_runs'], 'run')} could not be stored "
+            f"({ds.attrs['unstored_reason']}): the same command would run them again"
+        )

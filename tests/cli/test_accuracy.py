@@ -14,7 +14,7 @@ from sweep.accuracy import plan as study_plan
 from sweep.accuracy import shares, statistics, study
 from sweep.campaign import load_campaign
 from sweep.cli import app
-from sweep.store import load_netcdf
+from sweep.store import Store, load_netcdf
 
 TINY = """\
 [campaign]
@@ -109,7 +109,7 @@ def test_the_run_count_matches_the_progress_bar_and_names_the_reused_runs(quick_
     assert engine < requested
     line = result.stdout.splitlines()[-1]
     assert f": {requested} runs ({engine} of the engine; {requested - engine} repeated" in line
-    assert not line.endswith(" in 0 s")  # a quick study takes seconds, shown with a decimal
+    assert " in 0 s;" not in line  # a quick study takes seconds, shown with a decimal
 
 
 def test_netcdf_has_the_documented_variables_with_units_and_long_names(quick_run):
@@ -506,3 +506,105 @@ def test_initial_particles_of_the_shares_by_hand():
         443,
         557,
     ]
+
+
+# --- resuming -------------------------------------------------------------------------------
+
+#: The attributes that describe one invocation of the study, not its results.
+INVOCATION = ("study_wall_time_s", "machine", "computed_runs")
+
+
+def work_timed_engine(scene):
+    """The engine, its run timed by its work (1e7 particle-impacts a second) rather than the
+    clock: the machine's load must not move the cheapest setting between studies compared."""
+    ds, _, impacts = REAL_RUN_ENGINE(scene)
+    return ds, impacts * 1e-7, impacts
+
+
+REAL_RUN_ENGINE = study.run_engine
+
+
+def results(out: Path) -> xr.Dataset:
+    ds = load_netcdf(out / "accuracy.nc")
+    for name in INVOCATION:
+        del ds.attrs[name]
+    return ds
+
+
+def test_an_interrupted_study_resumes_running_only_the_runs_it_lacks(tmp_path, monkeypatch):
+    stored = []  # the keys of the runs stored, in order: each run is stored as it finishes
+    real_store = study.store_scene
+
+    def recording_store(ds, path, summary):
+        stored.append(path.name.removesuffix(".nc"))
+        return real_store(ds, path, summary)
+
+    monkeypatch.setattr(study, "store_scene", recording_store)
+    monkeypatch.setattr(study, "run_engine", work_timed_engine)
+    path = write_campaign(tmp_path)
+    assert invoke(path, "--quick", "--out", tmp_path / "whole").exit_code == 0
+    order = list(stored)
+    whole = load_netcdf(tmp_path / "whole" / "accuracy.nc")
+    assert (
+        len(set(order)) == len(order) == whole.attrs["engine_runs"] == whole.attrs["computed_runs"]
+    )
+
+    # the same study stopped by Ctrl-C in the first timed run after a setting's warm-up
+    cut = next(
+        i
+        for i, key in enumerate(order)
+        if i > len(order) // 3 and "-warmup-" in key and "-warmup-" not in order[i + 1]
+    )
+
+    def interrupted_engine(scene):
+        if len(stored) == cut + 1:
+            raise KeyboardInterrupt
+        return work_timed_engine(scene)
+
+    stored.clear()
+    monkeypatch.setattr(study, "run_engine", interrupted_engine)
+    out = tmp_path / "part"
+    stopped = invoke(path, "--quick", "--out", out)
+    assert stopped.exit_code == 130, stopped.output
+    assert stopped.stderr.strip().splitlines()[-1] == (
+        f"interrupted: {cut + 1} runs kept in {out.absolute() / 'runs'}; run the same command "
+        "again to resume"
+    )
+    assert stored == order[: cut + 1] and not (out / "accuracy.nc").exists()
+    scenes = out / "runs" / "scenes"
+    damaged = scenes / f"{order[1]}.nc"  # a reference run: one byte changed, its size kept
+    data = bytearray(damaged.read_bytes())
+    data[-1] ^= 1
+    damaged.write_bytes(bytes(data))
+    (scenes / f".{order[0]}.nc.1-0000.tmp").write_text("half")  # as if cut off while writing
+
+    stored.clear()
+    monkeypatch.setattr(study, "run_engine", work_timed_engine)
+    resumed = invoke(path, "--quick", "--out", out)
+    assert resumed.exit_code == 0, resumed.output
+    # what it lacked, the damaged run, and the warm-up of the setting it has to time again
+    rerun = {order[1], order[cut], *order[cut + 1 :]}
+    assert sorted(stored) == sorted(rerun)
+    assert load_netcdf(out / "accuracy.nc").attrs["computed_runs"] == len(rerun)
+    assert f"; {len(rerun)} run now, {len(order) - len(rerun)} reused from " in resumed.stdout
+    assert f"run {order[1]} is run again: its file failed its check: its sha256" in (
+        (out / "runs" / "run.log").read_text()
+    )
+    assert not list(scenes.glob(".*"))
+    xr.testing.assert_identical(results(out), results(tmp_path / "whole"))
+
+    stored.clear()
+    fresh = invoke(path, "--quick", "--out", out, "--fresh")
+    assert fresh.exit_code == 0, fresh.output
+    assert sorted(stored) == sorted(order)  # every run again
+    xr.testing.assert_identical(results(out), results(tmp_path / "whole"))
+
+
+def test_a_folder_another_study_is_using_is_one_line_with_exit_2(tmp_path, monkeypatch):
+    monkeypatch.setattr(study, "run_study", never_study)
+    out = tmp_path / "out"
+    with Store(out / "runs").prepare(recompute=()):
+        result = invoke(write_campaign(tmp_path), "--quick", "--out", out)
+    assert result.exit_code == 2, result.output
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"another masweep run is using {out / 'runs'}")
