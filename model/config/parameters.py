@@ -291,7 +291,7 @@ PHYSICS_FIELDS: dict[str, Field] = {
     ),
     "min_crystallites": Field(
         "1",
-        "fewest steady crystallites across a fragment: the particle-size floor",
+        "fewest steady crystallites across a fragment or a flake's thickness: the size floors",
         minimum=0.0,
         exclusive_minimum=False,
     ),

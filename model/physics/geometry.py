@@ -56,6 +56,16 @@ def limit_shape_factor(shape_factor) -> Clamped:
     return Clamped(np.maximum(shape_factor, SHAPE_FACTOR_FLOOR), floored)
 
 
+def thinnest_shape_factor(radius, thickness):
+    """The shape factor below which a particle is thinner (2b) than `thickness`.
+
+    Eq. 18's b = R_p f_s^(2/3) gives f_s >= (t / 2R_p)^1.5; 1 for a particle finer than t.
+    Written as r sqrt(r), not r**1.5, so that kernel.c rounds it the same way.
+    """
+    ratio = np.minimum(thickness / (2.0 * radius), 1.0)
+    return ratio * np.sqrt(ratio)
+
+
 def shape_after_strain(shape_factor, strain) -> Clamped:
     """Eq. 21 in terms of Eq. 4's strain, 1 - alpha/h0 = e^-eps: f_sf = f_si e^(-1.5 eps)."""
     return limit_shape_factor(shape_factor * np.exp(-1.5 * np.asarray(strain, dtype=float)))

@@ -4,7 +4,7 @@ import numpy as np
 
 from model.physics.collision import collide
 from model.physics.contact import centre_approach, coating_strain, strain_rate
-from model.physics.geometry import shape_after_strain
+from model.physics.geometry import shape_after_strain, thinnest_shape_factor
 from model.physics.mills.speeds import caught_speed_atoms
 from model.processes.base import Counter, Process
 from model.processes.common import is_ductile, radius
@@ -31,7 +31,7 @@ class Deformation(Process):
         "tan_theta",
     )
     writes = ("shape", "strain", "radius", "speed_factor")
-    properties = ("ductile",)
+    properties = ("ductile", "steady_crystallite_size")
     counters = {
         "validity_approach_reaches_coating": Counter(
             "particle-impacts whose approach (Eq. 1) reached 95 % of the coating thickness; "
@@ -48,6 +48,11 @@ class Deformation(Process):
         ),
         "validity_shape_factor_floor": Counter(
             "particle-impacts that flattened a particle to the shape-factor floor (1e-6)", "domain"
+        ),
+        "validity_flake_below_crystallites": Counter(
+            "particle-impacts that flattened a particle thinner (2b) than "
+            "physics.min_crystallites steady crystallites",
+            "information",
         ),
         "validity_particle_larger_than_ball": Counter(
             "particle-impacts of particles larger (volume-equivalent diameter) than the balls",
@@ -67,6 +72,7 @@ class Deformation(Process):
         self.stream = engine.streams["speeds"] if self.speeds is not None else None
         self.max_strain = physics.max_impact_strain
         self.rate_limit = physics.dynamic_strain_rate_limit
+        self.thinnest = physics.min_crystallites  # steady crystallites across 2b; 0: uncounted
 
     def impact(self, ctx):
         engine, mill, pop, slots = self.engine, self.mill, self.engine.pop, ctx.slots
@@ -108,3 +114,9 @@ class Deformation(Process):
         shape = shape_after_strain(pop["shape"][slots], strain.value)
         pop["shape"][slots] = np.where(ductile, shape.value, pop["shape"][slots])
         engine.count("validity_shape_factor_floor", shape.clamped & ductile)
+        if self.thinnest:  # flakes thinner than a few crystallites, counted (docs/model.md 6.2)
+            thinnest = self.thinnest * ctx.mix("steady_crystallite_size")
+            engine.count(
+                "validity_flake_below_crystallites",
+                (shape.value < thinnest_shape_factor(rad, thinnest)) & ductile,
+            )

@@ -78,6 +78,30 @@ def test_no_fragment_below_a_few_steady_crystallites():
     assert float(ds.d50[-1]) < 0.4e-6 / 2 ** (1 / 3)  # it did fracture before the floor
 
 
+def _thin_flakes(min_crystallites, kernel):
+    """Cu flakes of 25 um whose 2b starts at half of 5 steady crystallites (5 x 27.5 nm),
+    flattened further (no welds or fractures: the shapes only fall)."""
+    thickness = 0.5 * 5 * 27.5e-9
+    return scenes.scene(
+        species("Cu", "25 um", shape_factor=(thickness / 50e-6) ** 1.5),
+        time="2 min",
+        effects=["deformation", "hardening"],
+        physics={"min_crystallites": min_crystallites},
+        numerics={"kernel": kernel},
+    )
+
+
+@pytest.mark.parametrize("kernel", ["numpy", "compiled"])
+def test_flakes_thinner_than_a_few_crystallites_are_counted(kernel):
+    # every impact leaves a flake thinner than 5 crystallites: every one is counted
+    engine = Engine(_thin_flakes(5.0, kernel))
+    engine.run()
+    assert engine.kernel == kernel and engine.particle_impacts > 0
+    assert engine.counters["validity_flake_below_crystallites"] == engine.particle_impacts
+    # with no crystallites across, nothing is counted
+    assert Engine(_thin_flakes(0.0, kernel)).run().validity_flake_below_crystallites[-1] == 0
+
+
 def _agent_scene(amount, **agent):
     return scenes.scene(
         species("Al", "25 um"),

@@ -14,6 +14,7 @@ from model.physics.geometry import (
     shape_after_strain,
     spheroid_volume,
     surface_area,
+    thinnest_shape_factor,
     volume_equivalent_radius,
     welded_shape,
 )
@@ -225,3 +226,13 @@ def test_the_two_shares_of_a_fracture_hold_the_parents_volume():
     first, _ = fractured_shape(2.0, 0.3, 0.35)
     second, _ = fractured_shape(2.0, 0.3, 0.65)
     assert first**3 + second**3 == pytest.approx(2.0**3)
+
+
+def test_the_thinnest_shape_factor_is_the_flake_of_that_thickness():
+    # R = 1 um, t = 0.2 um: t / 2R = 0.1, f = 0.1^1.5 = 0.0316..., and Eq. 18 gives 2b = t back
+    shape = thinnest_shape_factor(1e-6, 0.2e-6)
+    assert shape == pytest.approx(0.1**1.5, rel=1e-15)
+    minor, _ = semi_axes(1e-6, shape)
+    assert 2 * minor == pytest.approx(0.2e-6, rel=1e-12)
+    # a particle finer than the thickness is no flake at all: the sphere
+    np.testing.assert_array_equal(thinnest_shape_factor(np.array([1e-7, 0.1e-6]), 0.2e-6), 1.0)

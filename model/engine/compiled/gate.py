@@ -157,6 +157,7 @@ COUNTERS = {
     "validity_particle_size_floor": "C_SIZE_FLOOR",
     "validity_lamellae_interdiffused": "C_INTERDIFFUSED",
     "validity_pca_spread_thin": "C_PCA_THIN",
+    "validity_flake_below_crystallites": "C_THIN_FLAKE",
 }
 
 #: Where a Python step ends on an output time (Engine._advance) and kernel.c's does too.

@@ -221,7 +221,7 @@ typedef struct {
 typedef struct {
     double *ductile; /* 1 where mostly ductile (common.is_ductile), else 0 */
     double *tensile, *delta, *critical, *prefactor, *power, *dispersoid;
-    double *steady; /* steady crystallite size (ForgingFracture's particle-size floor) */
+    double *steady; /* steady crystallite size (the size and thickness floors, 6.2) */
     double *tmp;    /* scratch of mix_properties */
 } Mixed;
 
@@ -693,8 +693,9 @@ HOT mix_properties(const Params *P, int64_t caught, const double *restrict comp,
     if (S == 1) { /* the species' own, where a process of the scene reads them */
         const double ductile = of[0].ductile >= 0.5;
         for (int64_t k = 0; k < caught; k++) m.ductile[k] = ductile;
-        for (int64_t k = 0; P->fracture && k < caught; k++) {
+        for (int64_t k = 0; (P->fracture || P->min_crystallites > 0.0) && k < caught; k++)
             m.steady[k] = of[0].steady_crystallite_size;
+        for (int64_t k = 0; P->fracture && k < caught; k++) {
             m.critical[k] = of[0].critical_strain;
             m.prefactor[k] = of[0].log_crack_prefactor;
             m.power[k] = of[0].crack_exponent + 1.0;
@@ -727,15 +728,19 @@ HOT mix_properties(const Params *P, int64_t caught, const double *restrict comp,
         ductile[k] = ductile[k] >= 0.5;
         m.delta[k] = factor * ((1.0 - poisson[k] * poisson[k]) / (PI * modulus[k]));
     }
+    if (P->fracture || P->min_crystallites > 0.0) { /* both floors of docs/model.md 6.2 */
+        for (int64_t k = 0; k < caught; k++) m.steady[k] = 0.0;
+        for (int64_t s = 0; s < S; s++)
+            for (int64_t k = 0; k < caught; k++)
+                m.steady[k] += comp[k * S + s] * of[s].steady_crystallite_size;
+    }
     if (!P->fracture) return;
     double *j = m.prefactor, *coefficient = m.power, *exponent = m.critical, *critical = m.tmp;
-    for (int64_t k = 0; k < caught; k++)
-        j[k] = coefficient[k] = exponent[k] = critical[k] = m.steady[k] = 0.0;
+    for (int64_t k = 0; k < caught; k++) j[k] = coefficient[k] = exponent[k] = critical[k] = 0.0;
     for (int64_t s = 0; s < S; s++) {
         const Species one = of[s];
         for (int64_t k = 0; k < caught; k++) {
             const double c = comp[k * S + s];
-            m.steady[k] += c * one.steady_crystallite_size;
             j[k] += c * one.critical_j;
             coefficient[k] += c * one.strength_coefficient;
             exponent[k] += c * one.hardening_exponent;
@@ -771,14 +776,17 @@ HOT impact_angles(const Params *P, int64_t caught, const double *restrict draw,
 
 /* Deformation.impact: approach at each radial position (Eq. 1) scaled by the collision's
  * speed and angle, strain (Eq. 4), flattening of ductile particles (Eq. 21), and the
- * validity counters; A18-A19 (collide) for the strain rate.  `angled`: each impact's
- * compression time follows its own angle (else every one is head-on's, computed once). */
+ * validity counters (among them flakes thinner than min_crystallites steady crystallites,
+ * geometry.thinnest_shape_factor); A18-A19 (collide) for the strain rate.  `angled`: each
+ * impact's compression time follows its own angle (else every one is head-on's, computed
+ * once). */
 static inline void deformation_loop(const Params *P, const int angled, int64_t caught,
                                     double coating, const double *restrict H,
                                     const double *restrict V, const double *restrict position,
                                     const double *restrict factor,
                                     const double *restrict tan_theta,
-                                    const double *restrict ductile, double *restrict f,
+                                    const double *restrict ductile,
+                                    const double *restrict steady, double *restrict f,
                                     double *restrict rad, double *restrict strain,
                                     int64_t *restrict counters)
 {
@@ -789,8 +797,8 @@ static inline void deformation_loop(const Params *P, const int angled, int64_t c
     const double media_hardness = P->media_hardness, rate_limit = P->rate_limit;
     const double max_strain = P->max_strain, reach = P->ball_radius * P->velocity;
     const double ball_density = P->ball_density;
-    const double ball_radius = P->ball_radius;
-    int64_t approach = 0, thick = 0, media = 0, dynamic = 0, floor = 0, large = 0;
+    const double ball_radius = P->ball_radius, thinnest = P->min_crystallites;
+    int64_t approach = 0, thick = 0, media = 0, dynamic = 0, floor = 0, large = 0, thin = 0;
     for (int64_t k = 0; k < caught; k++) {
         double own = reach * sqrt(ball_density / H[k]); /* centre_approach */
         double alpha = factor[k] * fmax(own - position[k] * zone, 0.0);
@@ -802,19 +810,26 @@ static inline void deformation_loop(const Params *P, const int angled, int64_t c
         double eps = clamped ? max_strain : -log1p(-(clamped ? 0.0 : ratio));
         double flat = f[k] * exp(-1.5 * eps);
         int64_t floored = flat < SHAPE_FACTOR_FLOOR;
+        flat = fmax(flat, SHAPE_FACTOR_FLOOR);
+        int64_t below = 0;
+        if (thinnest > 0.0) { /* geometry.thinnest_shape_factor */
+            double thin_ratio = fmin(thinnest * steady[k] / (2.0 * radius), 1.0);
+            below = flat < thin_ratio * sqrt(thin_ratio);
+        }
         double duration = head_on; /* plastic_stage_frequency, compression_duration */
         if (angled)
             duration =
                 PI / (2.0 * (sqrt(stiffness / sqrt(obliquity(P, tan_theta[k]))) / (2.0 * diameter)));
         rad[k] = radius;
         strain[k] = eps;
-        f[k] = ductile[k] > 0.0 ? fmax(flat, SHAPE_FACTOR_FLOOR) : f[k];
+        f[k] = ductile[k] > 0.0 ? flat : f[k];
         approach += clamped;
         thick += thickness > h0;
         large += radius > ball_radius;
         media += H[k] >= media_hardness;
         dynamic += eps / duration > rate_limit;
         floor += floored && ductile[k] > 0.0;
+        thin += below && ductile[k] > 0.0;
     }
     counters[C_APPROACH] += approach;
     counters[C_THICK] += thick;
@@ -822,20 +837,22 @@ static inline void deformation_loop(const Params *P, const int angled, int64_t c
     counters[C_MEDIA] += media;
     counters[C_DYNAMIC] += dynamic;
     counters[C_FLOOR] += floor;
+    counters[C_THIN_FLAKE] += thin;
 }
 
 HOT deformation(const Params *P, int64_t caught, double coating, const double *restrict H,
                 const double *restrict V, const double *restrict position,
                 const double *restrict factor, const double *restrict tan_theta,
-                const double *restrict ductile, double *restrict f, double *restrict rad,
-                double *restrict strain, int64_t *restrict counters)
+                const double *restrict ductile, const double *restrict steady,
+                double *restrict f, double *restrict rad, double *restrict strain,
+                int64_t *restrict counters)
 {
     if (P->impact_angle)
-        deformation_loop(P, 1, caught, coating, H, V, position, factor, tan_theta, ductile, f,
-                         rad, strain, counters);
+        deformation_loop(P, 1, caught, coating, H, V, position, factor, tan_theta, ductile,
+                         steady, f, rad, strain, counters);
     else
-        deformation_loop(P, 0, caught, coating, H, V, position, factor, tan_theta, ductile, f,
-                         rad, strain, counters);
+        deformation_loop(P, 0, caught, coating, H, V, position, factor, tan_theta, ductile,
+                         steady, f, rad, strain, counters);
 }
 
 /* WorkHardening.particle_hardness: the species' laws at their strains, mixed by volume. */
@@ -1703,7 +1720,7 @@ static int step(const Params *P, Pop *pop, Work *w, Streams *rng, double t, doub
         }
     }
     deformation(P, caught, coating, w->H, w->V, w->position, w->factor, w->tan, w->mixed.ductile,
-                w->f, w->rad, w->strain, T->counters);
+                w->mixed.steady, w->f, w->rad, w->strain, T->counters);
     for (int64_t k = 0; k < caught; k++) pop->shape[slots[k]] = w->f[k];
 
     if (P->hardening) {
