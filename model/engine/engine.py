@@ -38,6 +38,7 @@ from model.engine.population import MULTIPLICITY, Population, mix
 from model.engine.streams import make_streams
 from model.physics.contact import centre_approach, deformed_zone_radius, trapping_weights
 from model.physics.geometry import fractured_shape, welded_shape
+from model.physics.mills.angles import mean_zone_factor
 from model.processes.base import Var
 from model.processes.common import radius
 
@@ -63,6 +64,7 @@ class Engine:
             name: np.array([float(s[name]) for s in scene.powder]) for name in SPECIES_PROPERTIES
         }
         self.pop = self._initial_population()
+        self.zone_factor = scene_zone_factor(scene)
         self.streams = make_streams(scene)
         self.counters: dict[str, int] = {}
         self.tally = {"impacts": 0.0, "welds": 0.0, "encapsulations": 0.0, "fractures": 0.0}
@@ -135,7 +137,7 @@ class Engine:
 
     def catch_rate(self, coating_hardness: float) -> float:
         """lambda (1/s) at the given coating hardness (see `catch_rate` below)."""
-        return catch_rate(self.scene.mill, coating_hardness, self.mean_density)
+        return catch_rate(self.scene.mill, coating_hardness, self.mean_density, self.zone_factor)
 
     def run(self) -> xr.Dataset:
         scene = self.scene
@@ -509,11 +511,21 @@ def choose_kernel(scene) -> tuple[str, str]:
     return "numpy", reason
 
 
-def catch_rate(mill, coating_hardness: float, powder_density: float) -> float:
+def scene_zone_factor(scene) -> float:
+    """The mean deformed zone of the scene's collisions over a head-on one's: <f> of
+    Eq. A20's factor over the mill's angles with `impact_angle`, else 1."""
+    return mean_zone_factor(scene.mill) if scene.has("impact_angle") else 1.0
+
+
+def catch_rate(
+    mill, coating_hardness: float, powder_density: float, zone_factor: float = 1.0
+) -> float:
     """lambda (1/s): collisions per second times the share of the charge trapped in one.
 
     Trapped powder per collision: the deformed zone of Eq. 1 (area pi R alpha0, the zero of
     Eq. 1) times both coatings (2 h0) times the packing fraction (docs/sources.md 1.6).
+    Oblique collisions shrink the zone by Eq. A20's factor f: `zone_factor` is its mean
+    over the mill's collisions (`scene_zone_factor`; docs/model.md 3.1).
     """
     alpha0 = centre_approach(
         mill.impact_velocity, mill.ball_radius, mill.ball_density, coating_hardness
@@ -522,7 +534,7 @@ def catch_rate(mill, coating_hardness: float, powder_density: float) -> float:
         mill.packing_fraction
         * np.pi
         * mill.ball_radius
-        * alpha0
+        * (zone_factor * alpha0)
         * 2.0
         * mill.coating_thickness
         * powder_density
@@ -558,7 +570,8 @@ def expected_cost(scene) -> float:
     fractions = np.array([s.volume_fraction for s in scene.powder])
     hardness = float(np.dot(fractions, [s.hardness for s in scene.powder]))
     density = float(np.dot(fractions, [s.density for s in scene.powder]))
-    impacts = catch_rate(scene.mill, hardness, density) * scene.milling_time
+    rate = catch_rate(scene.mill, hardness, density, scene_zone_factor(scene))
+    impacts = rate * scene.milling_time
     p = scene.numerics.catch_probability
     numpy_kernel = scene.numerics.kernel == "numpy" or unsupported(scene) is not None
     particles = int(scene.numerics.particles)

@@ -7,6 +7,7 @@ from model.physics.collision import (
     effective_tangent,
     oblique_approach_factor,
 )
+from model.physics.mills.angles import caught_angle_table, caught_angles
 from model.processes.base import Process
 
 
@@ -14,9 +15,11 @@ class ImpactAngles(Process):
     """Draws each collision's impact angle and passes on its consequences.
 
     "isotropic": the impact parameter is uniform over the cross-section of the ball
-    pair, so sin(theta) = U^(1/2); "fixed": every collision at mill.impact_angle.  The
-    pair's approach is scaled by Eq. A20's cos(theta) (1 + 3C^2 tan^2)^(1/4), and the
-    slip-limited tan(theta) enters the weld criterion (Eqs. 7-8).
+    pair, so sin(theta) = U^(1/2) over collisions, and a caught pair's angle is drawn from
+    that law weighted by the zone factor (model.physics.mills.angles); "fixed": every
+    collision at mill.impact_angle.  The pair's approach is scaled by Eq. A20's cos(theta)
+    (1 + 3C^2 tan^2)^(1/4), and the slip-limited tan(theta) enters the weld criterion
+    (Eqs. 7-8).
     """
 
     writes = ("tan_theta", "approach_factor")
@@ -24,11 +27,12 @@ class ImpactAngles(Process):
     def allocate(self, engine):
         self.mill = engine.scene.mill
         self.stream = engine.streams["angles"]
+        self.table = caught_angle_table(self.mill)
 
     def impact(self, ctx):
         mill = self.mill
-        if mill.impact_angle_distribution == "isotropic":
-            theta = np.arcsin(np.sqrt(self.stream.random(self.engine.pop.n)))[ctx.key]
+        if self.table is not None:  # one draw per pair, shared by its members
+            theta = caught_angles(self.table, self.stream.random(self.engine.pop.n)[ctx.key])
         else:
             theta = np.full(len(ctx.slots), mill.impact_angle)
         ctx.values["tan_theta"] = effective_tangent(

@@ -119,11 +119,13 @@ MILLS = (
     ({"preset": "spex-8000"}, {}),
     ({"impact_velocity_distribution": "granular"}, scenes.TABLE_A1_MILL),
 )
-#: Impact angles when `impact_angle` is on, taken in turn: isotropic (few welds) and fixed
-#: near head-on (welds and tangential forces both).
+#: Impact angles when `impact_angle` is on, taken in turn: isotropic (few welds, the caught
+#: angles' table), fixed near head-on (welds and tangential forces both) and fixed at the
+#: planetary preset's 40 deg (a zone factor of 0.88 in the catch rate).
 ANGLES = (
     {"impact_angle_distribution": "isotropic"},
     {"impact_angle_distribution": "fixed", "impact_angle": "0.02 deg"},
+    {"impact_angle_distribution": "fixed", "impact_angle": "40 deg"},
 )
 #: How species share the particles: their own weights (multiplicities: pieces of heavier
 #: particles meet lighter ones) or one common weight.
@@ -251,13 +253,17 @@ def test_the_cases_take_every_law_reading_mill_and_angle():
         seen.add(("speeds", count, s.mill.impact_velocity_distribution))
         seen.add(("weights", count, "multiplicity" in Engine(s).pop))
         if s.has("impact_angle"):
-            seen.add(("angles", count, s.mill.impact_angle_distribution))
+            fixed = s.mill.impact_angle_distribution == "fixed"
+            degrees = round(math.degrees(s.mill.impact_angle), 9) if fixed else None
+            seen.add(("angles", count, s.mill.impact_angle_distribution, degrees))
     for count in POWDERS:
         assert {("law", count, law) for law in LAWS} <= seen
         for option, values in READINGS.items():
             assert {("reading", count, option, v) for v in values} <= seen
         assert {("speeds", count, v) for v in ("fixed", "shaker", "granular")} <= seen
-        assert {("angles", count, v) for v in ("isotropic", "fixed")} <= seen
+        for angle in ANGLES:
+            degrees = float(angle["impact_angle"].split()[0]) if "impact_angle" in angle else None
+            assert ("angles", count, angle["impact_angle_distribution"], degrees) in seen
         assert ("weights", count, count > 1) in seen and ("weights", count, False) in seen
 
 

@@ -157,17 +157,20 @@ typedef struct {
     int64_t species; /* number of species; per-species arrays hold this many per particle */
     int64_t hardening, exposure_on, welding, encapsulation, fracture, reoxidation;
     int64_t dispersoids, impact_angle, lamellae, pairing, pcg64;
-    int64_t exposure, clock_since_formation, strength_flow, weld_zone, isotropic;
+    int64_t exposure, clock_since_formation, strength_flow, weld_zone;
     int64_t fragment_beta; /* physics.fragment_split = "beta" (else the paper's halves) */
     int64_t pca;           /* effect pca: a process control agent's film */
     int64_t trapping;      /* physics.trapping = "cross_section" (else uniform) */
     int64_t target;
     int64_t speed_atom_count;  /* 0: every impact at the mean speed */
+    int64_t angle_table_size;  /* intervals of angle_table; 0: every impact at fixed_angle */
     const double *speed_atoms; /* speeds/mean of caught particles, equally likely (speeds.py) */
+    const double *angle_table; /* sin^2 theta of caught collisions at j / size (angles.py) */
     const Species *of;         /* `species` entries */
     double catch_probability;
     double velocity, ball_radius, ball_density, coating_thickness, media_hardness;
     double collision_frequency, powder_charge, packing_fraction, mean_density;
+    double zone_factor; /* the mean zone over a head-on one's (engine.scene_zone_factor) */
     double max_strain, rate_limit, matching, compliance_factor, encapsulation_ratio;
     double oxide_coverage_time, fixed_angle, friction, compliance_ratio;
     double min_crystallites;         /* physics.min_crystallites: the particle-size floor */
@@ -751,16 +754,25 @@ HOT mix_properties(const Params *P, int64_t caught, const double *restrict comp,
     }
 }
 
-/* ImpactAngles.impact: each collision's angle, "isotropic" (sin theta = U^(1/2), U the
- * draw of the pair) or "fixed"; the slip-limited tangent (collision.effective_tangent) and
- * Eq. A20's approach factor (collision.oblique_approach_factor). */
+/* angles.caught_angles: the angle of a caught collision with draw u, the f-weighted
+ * inverse CDF of "isotropic" angles interpolated linearly in sin^2 theta. */
+static inline double caught_angle(const Params *P, double u)
+{
+    const double *x = P->angle_table, scaled = u * (double)P->angle_table_size;
+    const int64_t j = (int64_t)scaled;
+    return asin(sqrt(x[j] + (scaled - (double)j) * (x[j + 1] - x[j])));
+}
+
+/* ImpactAngles.impact: each collision's angle, "isotropic" (caught_angle of the pair's
+ * draw) or "fixed"; the slip-limited tangent (collision.effective_tangent) and Eq. A20's
+ * approach factor (collision.oblique_approach_factor). */
 HOT impact_angles(const Params *P, int64_t caught, const double *restrict draw,
                   double *restrict tan_theta, double *restrict factor)
 {
     const double limit = P->friction / P->compliance_ratio, right = PI / 2;
-    const int64_t isotropic = P->isotropic;
+    const int64_t isotropic = P->angle_table_size != 0;
     for (int64_t k = 0; k < caught; k++) {
-        double theta = isotropic ? asin(sqrt(draw[k])) : P->fixed_angle;
+        double theta = isotropic ? caught_angle(P, draw[k]) : P->fixed_angle;
         theta = fmin(fmax(theta, 0.0), right);
         double t = fmin(sin(theta) / cos(theta), limit);
         t = t < TANGENT_FLOOR ? 0.0 : t;
@@ -1690,7 +1702,7 @@ static int step(const Params *P, Pop *pop, Work *w, Streams *rng, double t, doub
 
     /* ImpactAngles.impact, then Deformation.impact's speeds: the approach factor of both. */
     if (P->impact_angle) {
-        if (P->isotropic) caught_draws(P, rng->angles, n, w->key, caught, w->tmp, w->S);
+        if (P->angle_table_size) caught_draws(P, rng->angles, n, w->key, caught, w->tmp, w->S);
         impact_angles(P, caught, w->S, w->tan, w->factor);
     } else {
         for (int64_t k = 0; k < caught; k++) w->tan[k] = 0.0, w->factor[k] = 1.0;
@@ -1797,8 +1809,8 @@ static double trapping_weights(const Params *P, const Pop *pop, double coating, 
 static double catch_rate(const Params *P, double coating) /* engine.catch_rate */
 {
     double alpha0 = centre_approach(P, coating);
-    double trapped = P->packing_fraction * PI * P->ball_radius * alpha0 * 2.0 *
-                     P->coating_thickness * P->mean_density;
+    double trapped = P->packing_fraction * PI * P->ball_radius * (P->zone_factor * alpha0) *
+                     2.0 * P->coating_thickness * P->mean_density;
     return P->collision_frequency * trapped / P->powder_charge;
 }
 

@@ -14,6 +14,7 @@ from model.engine.compiled.gate import COUNTERS, HARDNESS_LAWS, READINGS, code
 from model.engine.population import MULTIPLICITY
 from model.physics import hardening
 from model.physics.collision import PLASTIC_COMPLIANCE_RATIO, hertz_compliance
+from model.physics.mills.angles import caught_angle_table
 from model.physics.mills.speeds import caught_speed_atoms
 from model.processes.process_control_agent import ProcessControlAgent
 from model.processes.weighted import TIE, UNCHANGED
@@ -85,15 +86,15 @@ class _Params(ctypes.Structure):
                 "clock_since_formation",
                 "strength_flow",
                 "weld_zone",
-                "isotropic",
                 "fragment_beta",
                 "pca",
                 "trapping",
                 "target",
                 "speed_atom_count",
+                "angle_table_size",
             )
         ]
-        + [("speed_atoms", ctypes.c_void_p), ("of", ctypes.c_void_p)]
+        + [(name, ctypes.c_void_p) for name in ("speed_atoms", "angle_table", "of")]
         + [
             (name, ctypes.c_double)
             for name in (
@@ -101,6 +102,7 @@ class _Params(ctypes.Structure):
                 "velocity",
                 *MILL_PARAMS,
                 "mean_density",
+                "zone_factor",
                 "max_strain",
                 "rate_limit",
                 "matching",
@@ -388,6 +390,12 @@ class CompiledStepper:
         if self.speed_atoms is not None:
             self.params.speed_atoms = self.speed_atoms.ctypes.data
             self.params.speed_atom_count = len(self.speed_atoms)
+        # ImpactAngles' caught angles (model.physics.mills.angles).
+        table = caught_angle_table(engine.scene.mill) if engine.scene.has("impact_angle") else None
+        self.angle_table = None if table is None else np.ascontiguousarray(table, dtype=np.float64)
+        if self.angle_table is not None:
+            self.params.angle_table = self.angle_table.ctypes.data
+            self.params.angle_table_size = len(self.angle_table) - 1
         self.streams = _Streams(*(_bitgen(engine.streams[name]) for name in STREAMS))
         pop = engine.pop
         # n <= 2 target after each step and fractures at most double it within one (with
@@ -497,7 +505,6 @@ def _params(engine, species) -> _Params:
         clock_since_formation=physics.fracture_clock == "since_formation",
         strength_flow=physics.strength == "flow",
         weld_zone=physics.weld_region == "plastic_zone",
-        isotropic=mill.impact_angle_distribution == "isotropic",
         fragment_beta=physics.fragment_split == "beta",
         pca=scene.has("pca"),
         trapping=physics.trapping == "cross_section",
@@ -506,6 +513,7 @@ def _params(engine, species) -> _Params:
         catch_probability=scene.numerics.catch_probability,
         velocity=mill.impact_velocity,
         mean_density=engine.mean_density,
+        zone_factor=engine.zone_factor,
         max_strain=physics.max_impact_strain,
         rate_limit=physics.dynamic_strain_rate_limit,
         matching=physics.matching_constant,
