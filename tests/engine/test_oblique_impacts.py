@@ -55,7 +55,9 @@ def test_the_catch_rate_carries_the_mean_zone(mill, factor):
 
 
 @pytest.mark.parametrize("kernel", ["numpy", "compiled"])
-@pytest.mark.parametrize(("mill", "factor"), [(ISOTROPIC, None), (FIXED_40, F_40)])
+@pytest.mark.parametrize(
+    ("mill", "factor"), [(ISOTROPIC, None), (FIXED_40, F_40)], ids=["isotropic", "fixed-40deg"]
+)
 def test_both_kernels_catch_at_the_mean_zone(kernel, mill, factor):
     # Without hardening the coating's hardness, and so lambda, stays put: the expected
     # impacts per particle are lambda T, lambda the head-on rate times <f>.
