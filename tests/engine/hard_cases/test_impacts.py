@@ -73,17 +73,30 @@ def test_impact_velocity_of_twenty_metres_per_second():
     assert ds.fracture_probability.values[1:].mean() > 0.5
 
 
+def grazing(angle: str, impacts: float):
+    """Cu in the Table A1 mill, every collision at `angle`, milled for `impacts` initial
+    impact intervals (the zone, and so the catch rate, shrinks with Eq. A20's factor)."""
+    spec = {
+        "effects": ["deformation", "hardening", "welding", "fracture", "impact_angle"],
+        "mill": {
+            **scenes.TABLE_A1_MILL,
+            "impact_angle_distribution": "fixed",
+            "impact_angle": angle,
+        },
+        "powder": [CU],
+        "numerics": {"particles": 64},
+    }
+    return scenes.milled_scene(spec, impacts, 10)
+
+
 def test_impact_angle_near_ninety_degrees():
     # Every collision at 89.9 deg: Eq. A20's approach factor cos(theta) (1 + 3C^2 tan^2)^1/4,
-    # with tan slip-limited to mu / C = 0.75, is 2e-3, so particles barely deform; the
-    # slip-limited tangential force (Eq. 8) defeats every weld.  Inside the domain.
-    scene = scenes.scene(
-        CU,
-        time="10 min",
-        interval="1 min",
-        effects=["deformation", "hardening", "welding", "fracture", "impact_angle"],
-        mill={"impact_angle_distribution": "fixed", "impact_angle": "89.9 deg"},
-    )
+    # with tan slip-limited to mu / C = 0.75, is sin(0.1 deg) 1.75^(1/4) = 2.0e-3, so
+    # particles barely deform; the slip-limited tangential force (Eq. 8) defeats every weld.
+    # The zone shrinks by the same factor, and so does the catch rate: 60 impacts take 68 h.
+    # Inside the domain.
+    scene = grazing("89.9 deg", 60)
+    assert scene.milling_time > 60 * 3600
     _, ds = run_case(scene)
     assert ds.impacts_per_particle.values[-1] > 50
     assert ds.shape_factor_mean.values[-1] > 0.9
@@ -94,13 +107,9 @@ def test_impact_angle_of_exactly_ninety_degrees():
     # "90 deg" is the top of mill.impact_angle's range [0, pi/2]: a grazing collision with
     # cos(theta) = 6e-17 in floating point and tan(theta) = 1.6e16, slip-limited to mu / C.
     # The approach (Eq. A20) is ~1e-16 of the head-on one: strains of ~1e-17, nothing welds.
-    scene = scenes.scene(
-        CU,
-        time="10 min",
-        interval="1 min",
-        effects=["deformation", "hardening", "welding", "fracture", "impact_angle"],
-        mill={"impact_angle_distribution": "fixed", "impact_angle": "90 deg"},
-    )
+    # So is the zone, and so the catch rate: ten impacts take 4e10 years.
+    scene = grazing("90 deg", 10)
     _, ds = run_case(scene)
+    assert ds.impacts_per_particle.values[-1] > 9
     assert ds.shape_factor_mean.values[-1] > 1 - 1e-12
     assert np.all(ds.weld_rate.values == 0)
