@@ -27,7 +27,7 @@ bench: $(STAMP)
 # Ni with 1 vol% of 0.5 um oxide, where shares by number leave the Ni 3 of 4096 particles.
 accuracy: $(STAMP)
 	$(BIN)/masweep accuracy campaigns/cu-spex.toml --out results/accuracy
-	$(BIN)/masweep accuracy campaigns/ni-y2o3-ods.toml --scene 520498b43cb7db6b --out results/accuracy-ni-y2o3
+	$(BIN)/masweep accuracy campaigns/ni-y2o3-ods.toml --scene f48bddd009f4e8fb --out results/accuracy-ni-y2o3
 	$(BIN)/masweep accuracy campaigns/ni-y2o3-fine.toml --out results/accuracy-ni-y2o3-fine
 
 campaign: $(STAMP)

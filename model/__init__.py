@@ -7,4 +7,4 @@ D. R. Maurice and T. H. Courtney, Metall. Mater. Trans. A 25 (1994) 147-158;
 
 #: Part of every scene id (model.config.scene.Scene.digest): change it with any change that alters
 #: results, so that resumed campaigns never mix the output of two models.
-MODEL_VERSION = "0.6.7"
+MODEL_VERSION = "0.6.8"

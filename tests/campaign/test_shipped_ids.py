@@ -17,50 +17,51 @@ from sweep.campaign import load_campaign
 
 ROOT = Path(__file__).resolve().parents[2]
 
-#: Computed at MODEL_VERSION below (0.6.7: the compiled kernel's tallies round as numpy's).
-PINNED_VERSION = "0.6.7"
+#: Computed at MODEL_VERSION below (0.6.8: oblique impacts trap by their zones; a counter of
+#: flakes thinner than a few crystallites).
+PINNED_VERSION = "0.6.8"
 #: In the order `masweep expand` lists the scenes; whitespace-separated.
 IDS = {
     "campaigns/al-pca.toml": """
-        bba08169a9bf39c7 c09303eb9c47c40e 81554b6dc2a0d0e0 449871f503789f13
+        eb6a5c89e7ff9e36 361a6c6b277e0cd2 840dd3eb711f69f1 01411fa995bed9fc
     """.split(),
     "campaigns/cu-nb-attritor.toml": """
-        f3fb11011d14b0b3 7fa419b46871437d 49534419ed9388c3
+        bc2b740e40fc0195 0848f50d9cbd34d1 75557c60493aef70
     """.split(),
     "campaigns/cu-spex.toml": """
-        4005f5d043418bb8 5a8e70d28514d520 e68e97445e1b35d3 c87fb9dbe3d5b611 1d51ee40692c4fc5
-        652af139bd72e201 49fe7623a41e1a5a 423c89b3c4e26a96 b0cf5e694bbe857b 839d2eb2ef6669e8
-        eb050340a6292119 35e8eb79f95187b7 1c5f2db3ed2a52b8 b04fa569443ca45c 514cf8c7edc47d3a
-        d2bf2641fb8af648 d1249580c9b5cef3 40eef6fdff72088a 0ba2ac9eea35ca52 8cf0ad27396c66bf
-        33f1dd65518a2b1c c0c9de5a694a685b 3a5104f0da1c5d27 329dce4985d54c19 7f0ca4f12039dfed
-        6bbf343535b39d12 6ee35e6142ab7317 590ac0192501ecd2 547e8e04d2202743 c9eb459475622b5d
-        495bdc07ea5b7100 7addfbb4e50b288f 8f9992ba523c2008 33180f9044934989 93481248a2620e5a
-        f6aec1754e7967b9 44481c631d01a906 db03a78ed7b031e0 9558903a1d339386 c72841727061ec4a
-        fd3dc2f063d73b3b 24ae6d5ba27f6087 d5a2d046b8742d54 82bcc253bbfbca43 de240ba800b28c3a
-        cbbc6bb02cc691fb 7c70b7da71ab8932 656e4fc163d8011a eb0e07170ae2c649 212bf7febef2c27c
-        709a0bb3a2b82d40 b86894a2c3e1c918 16086f2fb85e75f7 ec65127a852d564c fb2c1c02eb49dc2e
-        17a6aca2270dbf23 4ab000c68173b42f 3df666eeb58f5be3 35700a44b5a79efc eb6f2bc034797df1
-        7f5b53575e89661f cc7835bf966d88bd 8774e7cf71ba6e6b 0936255b25dd3652 bfd4a78e74a6faf7
-        9812640e56cf9b9b 7ae9d102263897a9 816636d38bb68176 02dcea943a148b42 6a3ec4ed6dca275a
-        a5fb3255a37f0f1a 6cb79f6cca28be8b
+        9e0b929ec718fd2d 6c53b9888a55a2c3 b88760941cdf4e42 f7e5a3e68ad69b0b 0328bf3a70f2ee39
+        d2e056f8d5c38891 a9a45b6f8978ca0d 8a1425087e74ab6e 25aba2fe2a8019f9 8215b6713f6de30e
+        18ea4c9d275006aa ae86fb624d1b146a 2ab146f565d57722 653a637ca9bbb6fa 358f629fff619a7c
+        916a7f4e1938e2f8 2bd49480f2f9e53d 988f0b4f8e705633 c676185914e1a6a2 4915cf8fb5235a2b
+        b7244b4cbde0f041 f4c7b795c2ee0663 e99a17936cfc89fa 55777363b62bad90 c8cdd0d75af27fdf
+        a7cd27952caea8fb f7e46078664359b9 cd0f219e175cb513 51c3896fecfbd5ac f094aef088f321c8
+        3b455b4782933133 4fbf509d1a713b32 ed2cc015b79872bf 02dc08277dfea2b0 3c436c30f2b8dba3
+        140d7126eba201d3 5e763b7a897476e1 c9fcb3349aaf77c2 5f12e29be5e6d2a8 abed5134cd658dce
+        b41b76a4739489b6 abf64f8215b59b7b 94834b68392af304 ec5dfc2706a8cf1a 3574f785000c3a6c
+        f140de888cf08e43 7513b963539bf127 3f4fe08472efff39 57a24f53a8618d68 eb377cf8619be31b
+        f308b1ab7ad65a40 7340c62d34c46e7a d090a041e0af8c04 d98499d60dd056a6 0375463fb6902e94
+        20d3aa0dee937668 7214fb972ada4b1c 30cb79baf955332c 47dcb928864712d4 338757db5c36ee91
+        b8eab4128d110e84 78e4d27830dcd837 91d0488a3e24ecd3 f1c19851570ccb81 a734ed8d9646a402
+        eb380e9f2f0c99b6 47067f8478b9b1a9 ddc31925ccfec349 60addf8f8a5f5ba6 ef2469afc348fe24
+        1f6a114f1d16e532 5b86b54ee67c49ca
     """.split(),
     "campaigns/hardening-only.toml": """
-        f654650ca228b7ab dda457aee016c368 ed9a8ae4b484b740 0d27d294f206e955 02ec0f6ab8b45d9e
-        652ce200791eef39 efdbaba6af6f3fc6 70f2bbef988dc435 129c1dddafec310e
+        a00f4ebffd533137 c242bd25f8edf23d 8228496aaf3965c3 224956c4955ed907 df9cd34f6037e4ff
+        898b75af2c3eb257 93188d94fa00a55c 87ba88eb487a53fd 973b0a27db6241ab
     """.split(),
     "campaigns/ni-y2o3-ods.toml": """
-        520498b43cb7db6b 8784ff97b7869fc5 3ccf4f91e2722339 a73c017ce1355c47 678a79303baa0b7a
-        c92c4f2897ab80c2
+        f48bddd009f4e8fb 55fa66369780b025 de4c3c9f75da94e7 f8997d66d4bffa24 e88841e996dc0b2c
+        48d849a684584abe
     """.split(),
     "campaigns/ni-y2o3-fine.toml": """
-        84197efc6766af6a 5fb56c5dc5e13bbf ed543d8bf70d374e 0b54289bcd6fcab0
+        157a4fa51a17d59f 7edb864f3ad86761 604e14db290305a3 cb3765e0d87f6b69
     """.split(),
     "campaigns/planetary-balls.toml": """
-        e579f14c47dba06d e3a7201f02cf32e9 3ec972a6696dc0dd b7270f1360fff81d 564dd2fa6a2c6e8f
-        9e6a5d3997afe2b3 64a844ba8b5226ac d067f6c9c191290b 4c2b98ca6a836959
+        391933af7cfbfeaf bd7884399f2e244c 87dcd56aafcdf2ab d2cd3467c6ac4717 4a4a7e4db7b30db5
+        53aca8ab152907c8 07864098ce92fad7 833bb73baf075d06 297a20d657036f70
     """.split(),
     "campaigns/smoke.toml": """
-        d006ce29d5210362 4a6d217e9f01c451 1ad99f58ec3eb309 bd5800287901fcff
+        c6a2c2f59e6b015d 4bb4e1da68f99589 c4bdd8bf6a1afb5c a3fb8609eebf3a9c
     """.split(),
 }
 

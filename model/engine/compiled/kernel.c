@@ -788,17 +788,14 @@ HOT impact_angles(const Params *P, int64_t caught, const double *restrict draw,
 
 /* Deformation.impact: approach at each radial position (Eq. 1) scaled by the collision's
  * speed and angle, strain (Eq. 4), flattening of ductile particles (Eq. 21), and the
- * validity counters (among them flakes thinner than min_crystallites steady crystallites,
- * geometry.thinnest_shape_factor); A18-A19 (collide) for the strain rate.  `angled`: each
- * impact's compression time follows its own angle (else every one is head-on's, computed
- * once). */
+ * validity counters; A18-A19 (collide) for the strain rate.  `angled`: each impact's
+ * compression time follows its own angle (else every one is head-on's, computed once). */
 static inline void deformation_loop(const Params *P, const int angled, int64_t caught,
                                     double coating, const double *restrict H,
                                     const double *restrict V, const double *restrict position,
                                     const double *restrict factor,
                                     const double *restrict tan_theta,
-                                    const double *restrict ductile,
-                                    const double *restrict steady, double *restrict f,
+                                    const double *restrict ductile, double *restrict f,
                                     double *restrict rad, double *restrict strain,
                                     int64_t *restrict counters)
 {
@@ -809,8 +806,8 @@ static inline void deformation_loop(const Params *P, const int angled, int64_t c
     const double media_hardness = P->media_hardness, rate_limit = P->rate_limit;
     const double max_strain = P->max_strain, reach = P->ball_radius * P->velocity;
     const double ball_density = P->ball_density;
-    const double ball_radius = P->ball_radius, thinnest = P->min_crystallites;
-    int64_t approach = 0, thick = 0, media = 0, dynamic = 0, floor = 0, large = 0, thin = 0;
+    const double ball_radius = P->ball_radius;
+    int64_t approach = 0, thick = 0, media = 0, dynamic = 0, floor = 0, large = 0;
     for (int64_t k = 0; k < caught; k++) {
         double own = reach * sqrt(ball_density / H[k]); /* centre_approach */
         double alpha = factor[k] * fmax(own - position[k] * zone, 0.0);
@@ -822,26 +819,19 @@ static inline void deformation_loop(const Params *P, const int angled, int64_t c
         double eps = clamped ? max_strain : -log1p(-(clamped ? 0.0 : ratio));
         double flat = f[k] * exp(-1.5 * eps);
         int64_t floored = flat < SHAPE_FACTOR_FLOOR;
-        flat = fmax(flat, SHAPE_FACTOR_FLOOR);
-        int64_t below = 0;
-        if (thinnest > 0.0) { /* geometry.thinnest_shape_factor */
-            double thin_ratio = fmin(thinnest * steady[k] / (2.0 * radius), 1.0);
-            below = flat < thin_ratio * sqrt(thin_ratio);
-        }
         double duration = head_on; /* plastic_stage_frequency, compression_duration */
         if (angled)
             duration =
                 PI / (2.0 * (sqrt(stiffness / sqrt(obliquity(P, tan_theta[k]))) / (2.0 * diameter)));
         rad[k] = radius;
         strain[k] = eps;
-        f[k] = ductile[k] > 0.0 ? flat : f[k];
+        f[k] = ductile[k] > 0.0 ? fmax(flat, SHAPE_FACTOR_FLOOR) : f[k];
         approach += clamped;
         thick += thickness > h0;
         large += radius > ball_radius;
         media += H[k] >= media_hardness;
         dynamic += eps / duration > rate_limit;
         floor += floored && ductile[k] > 0.0;
-        thin += below && ductile[k] > 0.0;
     }
     counters[C_APPROACH] += approach;
     counters[C_THICK] += thick;
@@ -849,7 +839,6 @@ static inline void deformation_loop(const Params *P, const int angled, int64_t c
     counters[C_MEDIA] += media;
     counters[C_DYNAMIC] += dynamic;
     counters[C_FLOOR] += floor;
-    counters[C_THIN_FLAKE] += thin;
 }
 
 HOT deformation(const Params *P, int64_t caught, double coating, const double *restrict H,
@@ -860,11 +849,20 @@ HOT deformation(const Params *P, int64_t caught, double coating, const double *r
                 int64_t *restrict counters)
 {
     if (P->impact_angle)
-        deformation_loop(P, 1, caught, coating, H, V, position, factor, tan_theta, ductile,
-                         steady, f, rad, strain, counters);
+        deformation_loop(P, 1, caught, coating, H, V, position, factor, tan_theta, ductile, f,
+                         rad, strain, counters);
     else
-        deformation_loop(P, 0, caught, coating, H, V, position, factor, tan_theta, ductile,
-                         steady, f, rad, strain, counters);
+        deformation_loop(P, 0, caught, coating, H, V, position, factor, tan_theta, ductile, f,
+                         rad, strain, counters);
+    if (P->min_crystallites > 0.0) { /* flakes thinner than the size floor, counted (6.2) */
+        const double thinnest = P->min_crystallites;
+        int64_t thin = 0;
+        for (int64_t k = 0; k < caught; k++) { /* geometry.thinnest_shape_factor */
+            double ratio = fmin(thinnest * steady[k] / (2.0 * rad[k]), 1.0);
+            thin += ductile[k] > 0.0 && f[k] < ratio * sqrt(ratio);
+        }
+        counters[C_THIN_FLAKE] += thin;
+    }
 }
 
 /* WorkHardening.particle_hardness: the species' laws at their strains, mixed by volume. */
