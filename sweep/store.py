@@ -37,6 +37,7 @@ import hashlib
 import json
 import os
 import socket
+import stat
 import threading
 import time
 import uuid
@@ -536,7 +537,10 @@ class RunLock:
                     time.sleep(0.02)
                     continue
                 self._handle.close()
-                holder = read_lock(path)[1]
+                try:
+                    holder = read_lock(path)[1]
+                except OSError:  # replaced meanwhile by something that is no lock file
+                    holder = None
                 who = f" ({holder.describe()})" if holder else ""
                 raise StoreBusy(f"another masweep run is using {path.parent}{who}") from None
         try:
@@ -603,21 +607,27 @@ def read_lock(path: Path) -> tuple[bool, LockHolder | None]:
     """(whether a process holds the lock file at `path`, the holder it records).
 
     Holding is tested by taking the lock, shared and without waiting, and letting it go at
-    once: a run that starts meanwhile waits for it (LOCK_PATIENCE).  (False, None) for no
-    lock file or an empty one.
+    once: a run that starts meanwhile waits for it (LOCK_PATIENCE).  A free lock's record is
+    read while status holds it, so that a run taking it the moment status lets go, and
+    recording itself, is not read as the stale record of a free lock.  (False, None) for no
+    lock file or an empty one; OSError for one that cannot be read as a lock (a symbolic
+    link, another user's unreadable file, not a file: a run would refuse it too).
     """
     try:
-        descriptor = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_CLOEXEC)
-    except OSError:
+        flags = os.O_RDONLY | os.O_NOFOLLOW | os.O_CLOEXEC | os.O_NONBLOCK  # a FIFO: no wait
+        descriptor = os.open(path, flags)
+    except FileNotFoundError:
         return False, None
     with open(descriptor, "rb") as handle:
+        if not stat.S_ISREG(os.fstat(descriptor).st_mode):
+            raise OSError(errno.EINVAL, "not a file")
         try:
             fcntl.flock(handle, fcntl.LOCK_SH | fcntl.LOCK_NB)
-            held = False
-            fcntl.flock(handle, fcntl.LOCK_UN)
         except BlockingIOError:
-            held = True
-        text = handle.read(4096)
+            held, text = True, handle.read(4096)
+        else:
+            held, text = False, handle.read(4096)
+            fcntl.flock(handle, fcntl.LOCK_UN)
     try:
         data = json.loads(text)
         holder = LockHolder(
@@ -629,8 +639,13 @@ def read_lock(path: Path) -> tuple[bool, LockHolder | None]:
 
 
 def describe_lock(path: Path) -> str:
-    """One line on the lock of a campaign folder: held by a live run, stale, or free."""
-    held, holder = read_lock(path)
+    """One line on the lock of a campaign folder: held by a live run, stale, free, or
+    unknown (a lock file that cannot be read)."""
+    try:
+        held, holder = read_lock(path)
+    except OSError as error:
+        why = "a symbolic link" if error.errno == errno.ELOOP else error.strerror or str(error)
+        return f"unknown: {path} cannot be read as a lock ({why})"
     if holder is None:
         return (
             "held by a process that recorded no holder"

@@ -106,3 +106,38 @@ def test_a_holder_on_another_host_is_not_checked(folder):
         "stale: taken by pid 1 of someone on node-17 since 2026-01-02T03:04:05+00:00, not held "
         "now; the next run takes it over"
     )
+
+
+def test_a_run_that_takes_the_lock_just_after_status_looked_is_not_called_stale(
+    folder, monkeypatch
+):
+    # status tests the lock by taking it shared for an instant; a run may take it the moment
+    # status lets go and write its record.  The record read must be the one of the instant
+    # the lock was tested (none: free), not the new run's, which would then look stale.
+    path = folder / store.LOCK_NAME
+    real_flock = store.fcntl.flock
+    other = {"pid": os.getpid(), "host": socket.gethostname(), "user": "u", "started": "now"}
+
+    def flock(handle, operation):
+        real_flock(handle, operation)
+        if operation == store.fcntl.LOCK_UN:  # a run takes the lock and records itself
+            path.write_text(json.dumps(other) + "\n")
+
+    monkeypatch.setattr(store.fcntl, "flock", flock)
+    assert store.describe_lock(path) == "free: no run is using the folder"
+
+
+@pytest.mark.parametrize("kind", ["link", "folder"])
+def test_a_lock_file_status_cannot_read_is_not_called_free(folder, tmp_path, kind):
+    # A run refuses such a folder (no links followed, .lock must be a file): status cannot
+    # tell whether it is in use, and says so rather than "free".
+    path = folder / store.LOCK_NAME
+    path.unlink()
+    if kind == "link":
+        (tmp_path / "elsewhere").write_text("")
+        path.symlink_to(tmp_path / "elsewhere")
+    else:
+        path.mkdir()
+    line = lock_line(folder)
+    assert line.startswith(f"unknown: {path} cannot be read as a lock ("), line
+    assert line.endswith("a symbolic link)" if kind == "link" else "Is a directory)"), line
