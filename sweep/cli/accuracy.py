@@ -97,7 +97,8 @@ def accuracy(
                 f"interrupted: {kept} kept in {runs.root}; run the same command again to resume",
                 EXIT_INTERRUPTED,
             )
-    for path in write_outputs(ds, out):
+        paths = write_outputs(ds, out)  # under the lock: no second study starts meanwhile
+    for path in paths:
         typer.echo(str(path))
     computed = ds.attrs["computed_runs"]
     typer.echo(

@@ -608,3 +608,23 @@ def test_a_folder_another_study_is_using_is_one_line_with_exit_2(tmp_path, monke
     assert result.exit_code == 2, result.output
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"another masweep run is using {out / 'runs'}")
+
+
+def test_the_outputs_are_written_while_the_study_holds_its_folder(quick_run, tmp_path, monkeypatch):
+    # A second study of the same --out waits for nothing: were the lock let go before the
+    # outputs are written, it could start, and write them, while this one still writes.
+    from sweep import store
+    from sweep.accuracy import report
+
+    finished = load_netcdf(quick_run[1] / "accuracy.nc")
+    monkeypatch.setattr(study, "run_study", lambda *args, **kwargs: finished.copy())
+    real_write, held = report.write_outputs, []
+
+    def write_outputs(ds, out):
+        held.append(store.read_lock(out / "runs" / store.LOCK_NAME)[0])
+        return real_write(ds, out)
+
+    monkeypatch.setattr(report, "write_outputs", write_outputs)
+    result = invoke(write_campaign(tmp_path), "--quick", "--out", tmp_path / "out")
+    assert result.exit_code == 0, result.output
+    assert held == [True]
