@@ -316,9 +316,20 @@ def markdown(ds: xr.Dataset) -> str:
             else []
         ),
         f"Study: {run_count(ds)} in {seconds(ds.attrs['study_wall_time_s'])} "
-        f"({ds.attrs.get('machine', 'machine not recorded')}).",
+        f"({ds.attrs.get('machine', 'machine not recorded')}){_reused(ds)}.",
     ]
     return "\n".join(lines) + "\n"
+
+
+def _reused(ds: xr.Dataset) -> str:
+    """What a resumed study's time covers: only the runs the command made (study.Runner)."""
+    computed, engine = ds.attrs.get("computed_runs"), ds.attrs["engine_runs"]
+    if computed is None or computed == engine:
+        return ""
+    return (
+        f"; this command ran {computed} of them and reused {engine - computed} stored runs, "
+        "with the wall times measured when they ran"
+    )
 
 
 def run_count(ds: xr.Dataset) -> str:

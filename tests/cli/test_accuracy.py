@@ -628,3 +628,20 @@ def test_the_outputs_are_written_while_the_study_holds_its_folder(quick_run, tmp
     result = invoke(write_campaign(tmp_path), "--quick", "--out", tmp_path / "out")
     assert result.exit_code == 0, result.output
     assert held == [True]
+
+
+def test_the_report_of_a_resumed_study_says_its_time_is_only_the_runs_it_made(quick_run):
+    # A resumed study's study_wall_time_s is that of the command that resumed it: the report
+    # must not give it as the time of all the study's runs.
+    from sweep.accuracy import report
+
+    ds = load_netcdf(quick_run[1] / "accuracy.nc")
+    engine = ds.attrs["engine_runs"]
+    last = report.markdown(ds).strip().splitlines()[-1]
+    assert last.startswith("Study: ") and "reused" not in last  # a study run whole
+    ds.attrs["computed_runs"] = 3
+    last = report.markdown(ds).strip().splitlines()[-1]
+    assert last.endswith(
+        f"; this command ran 3 of them and reused {engine - 3} stored runs, with the wall times "
+        "measured when they ran."
+    ), last
