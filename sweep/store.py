@@ -522,7 +522,9 @@ class RunLock:
     The lock file is opened without truncating it and without following a symbolic link.
     Once held, it records its holder (LockHolder: pid, host, user, start time) for `masweep
     status` and for the message a second run gets; a clean release empties it again, so a
-    record in a lock that no process holds was left by a run that was killed.
+    record in a lock that no process holds was left by a run that was killed.  The record is
+    written in place, so only into a regular file with no other link: a hard link planted as
+    .lock is held without one, never truncated.
     """
 
     def __init__(self, path: Path):
@@ -543,12 +545,16 @@ class RunLock:
                     holder = None
                 who = f" ({holder.describe()})" if holder else ""
                 raise StoreBusy(f"another masweep run is using {path.parent}{who}") from None
+        info = os.fstat(self._handle.fileno())
+        self._recorded = stat.S_ISREG(info.st_mode) and info.st_nlink == 1
         try:
             self._rewrite(json.dumps(dataclasses.asdict(LockHolder.this_process())) + "\n")
         except OSError:
             pass  # a full disk: the lock is held all the same, without its record
 
     def _rewrite(self, text: str) -> None:
+        if not self._recorded:
+            return
         self._handle.seek(0)
         self._handle.truncate()
         self._handle.write(text.encode("utf-8"))

@@ -141,3 +141,15 @@ def test_a_lock_file_status_cannot_read_is_not_called_free(folder, tmp_path, kin
     line = lock_line(folder)
     assert line.startswith(f"unknown: {path} cannot be read as a lock ("), line
     assert line.endswith("a symbolic link)" if kind == "link" else "Is a directory)"), line
+
+
+def test_taking_the_lock_never_rewrites_a_file_the_lock_is_a_hard_link_to(folder, tmp_path):
+    # The record is written over the lock file in place: through a hard link planted as
+    # .lock it would truncate the other file (O_NOFOLLOW stops only symbolic links).
+    other = tmp_path / "other.txt"
+    other.write_text("someone's data\n")
+    (folder / store.LOCK_NAME).unlink()
+    os.link(other, folder / store.LOCK_NAME)
+    with store.Store(folder).lock():
+        assert other.read_text() == "someone's data\n"
+    assert other.read_text() == "someone's data\n"
