@@ -100,6 +100,12 @@ def test_flakes_thinner_than_a_few_crystallites_are_counted(kernel):
     assert engine.counters["validity_flake_below_crystallites"] == engine.particle_impacts
     # with no crystallites across, nothing is counted
     assert Engine(_thin_flakes(0.0, kernel)).run().validity_flake_below_crystallites[-1] == 0
+    # nor below a thickness no flake reaches: at the shape-factor floor 1e-6 a 25 um particle
+    # is 2b = 50 um x 1e-4 = 5 nm thick, more than 0.1 x 27.5 nm = 2.75 nm
+    engine = Engine(_thin_flakes(0.1, kernel))
+    engine.run()
+    assert engine.counters["validity_shape_factor_floor"] > 0
+    assert engine.counters["validity_flake_below_crystallites"] == 0
 
 
 def _agent_scene(amount, **agent):
