@@ -115,12 +115,15 @@ def run_scene_task(
     """Run one scene and store its dataset; runs on a worker.
 
     `runner(scene, stop=stop)` is the engine's run_scene or stands in for it (tests); `stop`
-    (LocalExecutor's) abandons the run between output records.  Raises only Stopped, for a
-    run so abandoned, which stores nothing; any other exception is a "failed" summary.
+    (LocalExecutor's) abandons the run between output records, or once it has ended if the
+    stop came during its last one.  Raises only Stopped, for a run so abandoned, which
+    stores nothing; any other exception is a "failed" summary.
     """
     start = time.perf_counter()
     try:
         ds = runner(scene, stop=stop)
+        if stop is not None and stop():  # asked while its last interval ran: nothing stored
+            raise Stopped("stopped as it ended")
         wall_time = time.perf_counter() - start
         ds.attrs["wall_time_s"] = wall_time
         return store.store_scene(ds, Path(path), store.summarise(ds, scene_id, wall_time))

@@ -302,3 +302,29 @@ def test_a_tls_scheduler_is_reached_with_the_credentials_of_dasks_configuration(
         }
         with dask.config.set(credentials), execute.open_executor(address, 1) as executor:
             assert executor.client.submit(sum, [40, 2]).result() == 42
+
+
+def test_a_scene_whose_stop_is_set_as_it_ends_stores_nothing(tmp_path):
+    # Ctrl-C under threads while a scene computes its last output interval: the engine asks
+    # the stop only before an interval, so the run returns whole.  Stored then, its file
+    # could appear after the line that counted the scenes kept (a second Ctrl-C ends the
+    # wait for the threads), which no scene may do once the stop is set.
+    import threading
+
+    from support.scenes import CU, scene
+
+    from model.engine import Stopped
+
+    interrupted = threading.Event()
+
+    def runner(s, **_):
+        ds = run_scene(s)
+        interrupted.set()  # Ctrl-C arrives as the run ends
+        return ds
+
+    path = tmp_path / "scene.nc"
+    with pytest.raises(Stopped):
+        execute.run_scene_task(
+            scene(CU, time="2 min"), "scene", str(path), runner, interrupted.is_set
+        )
+    assert list(tmp_path.iterdir()) == []
