@@ -528,7 +528,9 @@ class RunLock:
     """
 
     def __init__(self, path: Path):
-        self._handle = open(_open_own(path, os.O_RDWR | os.O_CREAT), "r+b")  # held for the run
+        # held for the run; unbuffered, so that a record a full disk refused is not kept in a
+        # buffer that closing would try, and fail, to write again
+        self._handle = open(_open_own(path, os.O_RDWR | os.O_CREAT), "r+b", buffering=0)
         deadline = time.monotonic() + LOCK_PATIENCE
         while True:
             try:
@@ -557,8 +559,7 @@ class RunLock:
             return
         self._handle.seek(0)
         self._handle.truncate()
-        self._handle.write(text.encode("utf-8"))
-        self._handle.flush()
+        self._handle.write(text.encode("utf-8"))  # one write: a full disk cuts it short at most
 
     def close(self) -> None:
         if not self._handle.closed:

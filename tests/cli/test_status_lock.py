@@ -153,3 +153,24 @@ def test_taking_the_lock_never_rewrites_a_file_the_lock_is_a_hard_link_to(folder
     with store.Store(folder).lock():
         assert other.read_text() == "someone's data\n"
     assert other.read_text() == "someone's data\n"
+
+
+#: A process that takes the lock where no file may grow (as on a full disk), then lets go.
+NO_SPACE = """
+import resource, signal, sys
+from pathlib import Path
+from sweep.store import Store
+signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # a write beyond the limit fails (EFBIG)
+resource.setrlimit(resource.RLIMIT_FSIZE, (0, resource.RLIM_INFINITY))
+with Store(Path(sys.argv[1])).lock():
+    print("held", flush=True)
+print("released", flush=True)
+"""
+
+
+def test_a_lock_whose_record_cannot_be_written_is_held_and_released_all_the_same(folder):
+    done = subprocess.run(
+        [sys.executable, "-c", NO_SPACE, str(folder)], capture_output=True, text=True, timeout=60
+    )
+    assert done.returncode == 0 and done.stdout == "held\nreleased\n", done.stderr
+    assert lock_line(folder) == "free: no run is using the folder"
