@@ -3,7 +3,8 @@
 A scene counts as done only if its file matches its record: the size always (cheap), the
 sha256 too with --verify.  The lock line says whether a run holds the folder (its pid, host,
 user and start time, as the lock records them, and whether it still runs on this host), or
-whether a killed run left a stale record (store.describe_lock).  Exit codes: 0; 1 if a scene file fails its check; 2 for a folder
+whether a killed run left a stale record, or that .lock cannot be read as a lock
+(store.describe_lock).  Exit codes: 0; 1 if a scene file fails its check; 2 for a folder
 that is not a campaign's.
 """
 
