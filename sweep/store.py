@@ -37,6 +37,7 @@ import hashlib
 import json
 import os
 import socket
+import stat
 import threading
 import time
 import uuid
@@ -521,11 +522,15 @@ class RunLock:
     The lock file is opened without truncating it and without following a symbolic link.
     Once held, it records its holder (LockHolder: pid, host, user, start time) for `masweep
     status` and for the message a second run gets; a clean release empties it again, so a
-    record in a lock that no process holds was left by a run that was killed.
+    record in a lock that no process holds was left by a run that was killed.  The record is
+    written in place, so only into a regular file with no other link: a hard link planted as
+    .lock is held without one, never truncated.
     """
 
     def __init__(self, path: Path):
-        self._handle = open(_open_own(path, os.O_RDWR | os.O_CREAT), "r+b")  # held for the run
+        # held for the run; unbuffered, so that a record a full disk refused is not kept in a
+        # buffer that closing would try, and fail, to write again
+        self._handle = open(_open_own(path, os.O_RDWR | os.O_CREAT), "r+b", buffering=0)
         deadline = time.monotonic() + LOCK_PATIENCE
         while True:
             try:
@@ -536,19 +541,25 @@ class RunLock:
                     time.sleep(0.02)
                     continue
                 self._handle.close()
-                holder = read_lock(path)[1]
+                try:
+                    holder = read_lock(path)[1]
+                except OSError:  # replaced meanwhile by something that is no lock file
+                    holder = None
                 who = f" ({holder.describe()})" if holder else ""
                 raise StoreBusy(f"another masweep run is using {path.parent}{who}") from None
+        info = os.fstat(self._handle.fileno())
+        self._recorded = stat.S_ISREG(info.st_mode) and info.st_nlink == 1
         try:
             self._rewrite(json.dumps(dataclasses.asdict(LockHolder.this_process())) + "\n")
         except OSError:
             pass  # a full disk: the lock is held all the same, without its record
 
     def _rewrite(self, text: str) -> None:
+        if not self._recorded:
+            return
         self._handle.seek(0)
         self._handle.truncate()
-        self._handle.write(text.encode("utf-8"))
-        self._handle.flush()
+        self._handle.write(text.encode("utf-8"))  # one write: a full disk cuts it short at most
 
     def close(self) -> None:
         if not self._handle.closed:
@@ -603,21 +614,27 @@ def read_lock(path: Path) -> tuple[bool, LockHolder | None]:
     """(whether a process holds the lock file at `path`, the holder it records).
 
     Holding is tested by taking the lock, shared and without waiting, and letting it go at
-    once: a run that starts meanwhile waits for it (LOCK_PATIENCE).  (False, None) for no
-    lock file or an empty one.
+    once: a run that starts meanwhile waits for it (LOCK_PATIENCE).  A free lock's record is
+    read while status holds it, so that a run taking it the moment status lets go, and
+    recording itself, is not read as the stale record of a free lock.  (False, None) for no
+    lock file or an empty one; OSError for one that cannot be read as a lock (a symbolic
+    link, another user's unreadable file, not a file: a run would refuse it too).
     """
     try:
-        descriptor = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_CLOEXEC)
-    except OSError:
+        flags = os.O_RDONLY | os.O_NOFOLLOW | os.O_CLOEXEC | os.O_NONBLOCK  # a FIFO: no wait
+        descriptor = os.open(path, flags)
+    except FileNotFoundError:
         return False, None
     with open(descriptor, "rb") as handle:
+        if not stat.S_ISREG(os.fstat(descriptor).st_mode):
+            raise OSError(errno.EINVAL, "not a file")
         try:
             fcntl.flock(handle, fcntl.LOCK_SH | fcntl.LOCK_NB)
-            held = False
-            fcntl.flock(handle, fcntl.LOCK_UN)
         except BlockingIOError:
-            held = True
-        text = handle.read(4096)
+            held, text = True, handle.read(4096)
+        else:
+            held, text = False, handle.read(4096)
+            fcntl.flock(handle, fcntl.LOCK_UN)
     try:
         data = json.loads(text)
         holder = LockHolder(
@@ -629,8 +646,13 @@ def read_lock(path: Path) -> tuple[bool, LockHolder | None]:
 
 
 def describe_lock(path: Path) -> str:
-    """One line on the lock of a campaign folder: held by a live run, stale, or free."""
-    held, holder = read_lock(path)
+    """One line on the lock of a campaign folder: held by a live run, stale, free, or
+    unknown (a lock file that cannot be read)."""
+    try:
+        held, holder = read_lock(path)
+    except OSError as error:
+        why = "a symbolic link" if error.errno == errno.ELOOP else error.strerror or str(error)
+        return f"unknown: {path} cannot be read as a lock ({why})"
     if holder is None:
         return (
             "held by a process that recorded no holder"
