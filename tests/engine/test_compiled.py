@@ -242,6 +242,27 @@ def test_the_slow_cases_rounding_once_decided_match_numpy(effects, count):
     assert_same_run(s)
 
 
+#: Cases of the slow run that parted once the fixed 40 deg angle joined the cases (model
+#: 0.6.8, docs/model.md 3.10): an interval of exactly 100 steps took 101 on one kernel (the
+#: arrival tolerance), or a weld flipped on the last bit of a fused multiply-add.
+ANGLE_ROUNDING_CASES = [
+    (("hardening", "encapsulation", "fracture", "reoxidation", "pca", "impact_angle"), 3),
+    (("encapsulation", "reoxidation", "pca", "dispersoids", "impact_angle", "lamellae"), 3),
+]
+
+
+@pytest.mark.parametrize(
+    ("effects", "count"),
+    ANGLE_ROUNDING_CASES,
+    ids=[f"{'+'.join(e)}-{c}" for e, c in ANGLE_ROUNDING_CASES],
+)
+def test_the_slow_angle_cases_rounding_once_decided_match_numpy(effects, count):
+    effects = ("deformation", *effects)
+    s = mirror_scene(COMBINATIONS.index(effects), effects, count, particles=256, impacts=100)
+    assert s.mill.impact_angle_distribution == "fixed"
+    assert_same_run(s)
+
+
 def test_the_cases_take_every_law_reading_mill_and_angle():
     """Across the cases each value appears with each number of species."""
     seen = set()

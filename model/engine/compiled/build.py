@@ -43,6 +43,7 @@ RECORD_SOURCE = Path(__file__).with_name("record.c")
 COMPILE_FLAGS = (
     "-O3",
     "-ffast-math",
+    "-ffp-contract=off",  # numpy rounds a product before it adds (docs/model.md 3.10)
     "-march=native",
     "-fvect-cost-model=unlimited",
     "-fPIC",

@@ -160,8 +160,9 @@ COUNTERS = {
     "validity_flake_below_crystallites": "C_THIN_FLAKE",
 }
 
-#: Where a Python step ends on an output time (Engine._advance) and kernel.c's does too.
-ARRIVAL_TOLERANCE = 1e-12
+#: How near a full step an interval's last one may be and still land on the output time
+#: (relative; Engine._advance and kernel.c alike; docs/model.md 3.10).
+ARRIVAL_TOLERANCE = 1e-9
 
 
 def unsupported(scene) -> str | None:

@@ -163,7 +163,7 @@ typedef struct {
     int64_t trapping;      /* physics.trapping = "cross_section" (else uniform) */
     int64_t target;
     int64_t speed_atom_count;  /* 0: every impact at the mean speed */
-    int64_t angle_table_size;  /* intervals of angle_table; 0: every impact at fixed_angle */
+    int64_t angle_table_size;  /* intervals of angle_table; 0: every impact at the fixed angle */
     const double *speed_atoms; /* speeds/mean of caught particles, equally likely (speeds.py) */
     const double *angle_table; /* sin^2 theta of caught collisions at j / size (angles.py) */
     const Species *of;         /* `species` entries */
@@ -172,7 +172,9 @@ typedef struct {
     double collision_frequency, powder_charge, packing_fraction, mean_density;
     double zone_factor; /* the mean zone over a head-on one's (engine.scene_zone_factor) */
     double max_strain, rate_limit, matching, compliance_factor, encapsulation_ratio;
-    double oxide_coverage_time, fixed_angle, friction, compliance_ratio;
+    double oxide_coverage_time;
+    double fixed_tangent, fixed_factor; /* the fixed angle's, computed by numpy (stepper.py) */
+    double friction, compliance_ratio;
     double min_crystallites;         /* physics.min_crystallites: the particle-size floor */
     double interdiffusion_thickness; /* physics.interdiffusion_thickness: the lamellae's floor */
     double pca_efficiency, pca_consumption; /* [scene.pca] */
@@ -769,16 +771,20 @@ static inline double caught_angle(const Params *P, double u)
 }
 
 /* ImpactAngles.impact: each collision's angle, "isotropic" (caught_angle of the pair's
- * draw) or "fixed"; the slip-limited tangent (collision.effective_tangent) and Eq. A20's
- * approach factor (collision.oblique_approach_factor). */
+ * draw) or "fixed" (its tangent and factor as numpy computed them, stepper.py); the
+ * slip-limited tangent (collision.effective_tangent) and Eq. A20's approach factor
+ * (collision.oblique_approach_factor). */
 HOT impact_angles(const Params *P, int64_t caught, const double *restrict draw,
                   double *restrict tan_theta, double *restrict factor)
 {
+    if (P->angle_table_size == 0) { /* "fixed" */
+        for (int64_t k = 0; k < caught; k++) tan_theta[k] = P->fixed_tangent;
+        for (int64_t k = 0; k < caught; k++) factor[k] = P->fixed_factor;
+        return;
+    }
     const double limit = P->friction / P->compliance_ratio, right = PI / 2;
-    const int64_t isotropic = P->angle_table_size != 0;
     for (int64_t k = 0; k < caught; k++) {
-        double theta = isotropic ? caught_angle(P, draw[k]) : P->fixed_angle;
-        theta = fmin(fmax(theta, 0.0), right);
+        double theta = fmin(fmax(caught_angle(P, draw[k]), 0.0), right);
         double t = fmin(sin(theta) / cos(theta), limit);
         t = t < TANGENT_FLOOR ? 0.0 : t;
         tan_theta[k] = t;
@@ -1821,12 +1827,16 @@ static double trapping_weights(const Params *P, const Pop *pop, double coating, 
     return most;
 }
 
+/* record.c's, compiled without -ffast-math so that it rounds as numpy's product does */
+double masweep_catch_rate(double packing_fraction, double ball_radius, double zone_factor,
+                          double alpha0, double coating_thickness, double density,
+                          double collision_frequency, double powder_charge);
+
 static double catch_rate(const Params *P, double coating) /* engine.catch_rate */
 {
-    double alpha0 = centre_approach(P, coating);
-    double trapped = P->packing_fraction * PI * P->ball_radius * (P->zone_factor * alpha0) *
-                     2.0 * P->coating_thickness * P->mean_density;
-    return P->collision_frequency * trapped / P->powder_charge;
+    return masweep_catch_rate(P->packing_fraction, P->ball_radius, P->zone_factor,
+                              centre_approach(P, coating), P->coating_thickness,
+                              P->mean_density, P->collision_frequency, P->powder_charge);
 }
 
 /* Scratch memory: SCRATCH_SINGLE arrays of `capacity` elements (double, int64 or byte) and

@@ -13,6 +13,19 @@
 #include <stddef.h>
 #include <stdint.h>
 
+/* engine.catch_rate's product, in numpy's order: the time steps are cut where the catch
+ * chance reaches catch_probability, so a rate a rounding off numpy's can add a step where a
+ * scene ends on a step (kernel.c's -ffast-math reordered it once the zone factor joined). */
+double masweep_catch_rate(double packing_fraction, double ball_radius, double zone_factor,
+                          double alpha0, double coating_thickness, double density,
+                          double collision_frequency, double powder_charge)
+{
+    const double pi = 3.141592653589793; /* np.pi */
+    double trapped = packing_fraction * pi * ball_radius * (zone_factor * alpha0) * 2.0 *
+                     coating_thickness * density;
+    return collision_frequency * trapped / powder_charge;
+}
+
 /* numpy's pairwise sum of a[i] (`plain`), or of the products a[i] * b[i] (`products`:
  * numpy summing the array of products): DOUBLE_pairwise_sum of numpy/_core/src/umath/
  * loops_utils.h.src, blocks of up to 128 summed in eight running sums, halves above that.

@@ -13,7 +13,12 @@ from model.engine.compiled import build
 from model.engine.compiled.gate import COUNTERS, HARDNESS_LAWS, READINGS, code
 from model.engine.population import MULTIPLICITY
 from model.physics import hardening
-from model.physics.collision import PLASTIC_COMPLIANCE_RATIO, hertz_compliance
+from model.physics.collision import (
+    PLASTIC_COMPLIANCE_RATIO,
+    effective_tangent,
+    hertz_compliance,
+    oblique_approach_factor,
+)
 from model.physics.mills.angles import caught_angle_table
 from model.physics.mills.speeds import caught_speed_atoms
 from model.processes.process_control_agent import ProcessControlAgent
@@ -109,7 +114,8 @@ class _Params(ctypes.Structure):
                 "compliance_factor",
                 "encapsulation_ratio",
                 "oxide_coverage_time",
-                "fixed_angle",
+                "fixed_tangent",
+                "fixed_factor",
                 "friction",
                 "compliance_ratio",
                 "min_crystallites",
@@ -488,6 +494,9 @@ def _species(engine):
 def _params(engine, species) -> _Params:
     """The kernel's parameters, computed as the processes compute them (same rounding)."""
     scene, physics, mill = engine.scene, engine.scene.physics, engine.scene.mill
+    # a fixed angle's tangent and approach factor as ImpactAngles computes them, over an
+    # array: kernel.c's sin, cos and pow are not numpy's to the last bit
+    fixed, friction = np.full(1, mill.impact_angle), mill.friction_coefficient
     return _Params(
         species=engine.species,
         hardening=scene.has("hardening"),
@@ -520,7 +529,8 @@ def _params(engine, species) -> _Params:
         compliance_factor=np.pi if physics.compliance == "printed" else 1.0,
         encapsulation_ratio=physics.encapsulation_hardness_ratio,
         oxide_coverage_time=physics.oxide_coverage_time,
-        fixed_angle=mill.impact_angle,
+        fixed_tangent=effective_tangent(fixed, PLASTIC_COMPLIANCE_RATIO, friction)[0],
+        fixed_factor=oblique_approach_factor(fixed, PLASTIC_COMPLIANCE_RATIO, friction)[0],
         friction=mill.friction_coefficient,
         compliance_ratio=PLASTIC_COMPLIANCE_RATIO,
         min_crystallites=physics.min_crystallites,
