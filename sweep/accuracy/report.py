@@ -9,7 +9,7 @@ from sweep.accuracy.figure import figure
 from sweep.accuracy.plan import COMBINATION, RESOLUTION, TOLERANCE, short_name
 from sweep.accuracy.statistics import knob_rows
 from sweep.markdown import table
-from sweep.store import write_netcdf
+from sweep.store import write_atomically, write_netcdf
 
 # --- the report -----------------------------------------------------------------------------
 
@@ -351,6 +351,7 @@ def write_outputs(ds: xr.Dataset, out: Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / "accuracy.nc", out / "accuracy.md", out / "accuracy.png"]
     write_netcdf(ds, paths[0])
-    paths[1].write_text(markdown(ds), encoding="utf-8")
-    figure(ds).savefig(paths[2], dpi=120)
+    text, drawn = markdown(ds), figure(ds)
+    write_atomically(paths[1], lambda p: p.write_text(text, encoding="utf-8"))
+    write_atomically(paths[2], lambda p: drawn.savefig(p, dpi=120, format="png"))
     return paths

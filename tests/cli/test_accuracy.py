@@ -645,3 +645,26 @@ def test_the_report_of_a_resumed_study_says_its_time_is_only_the_runs_it_made(qu
         f"; this command ran 3 of them and reused {engine - 3} stored runs, with the wall times "
         "measured when they ran."
     ), last
+
+
+def test_a_figure_that_fails_half_written_leaves_the_last_one_whole(
+    quick_run, tmp_path, monkeypatch
+):
+    # accuracy.md and accuracy.png are written whole or not at all, as accuracy.nc is
+    from sweep.accuracy import report
+
+    ds = load_netcdf(quick_run[1] / "accuracy.nc")
+    out = tmp_path / "out"
+    report.write_outputs(ds, out)
+    before = (out / "accuracy.png").read_bytes()
+
+    class HalfFigure:
+        def savefig(self, path, **kwargs):
+            Path(path).write_bytes(b"\x89PNG half")
+            raise OSError("disk full")
+
+    monkeypatch.setattr(report, "figure", lambda ds: HalfFigure())
+    with pytest.raises(OSError, match="disk full"):
+        report.write_outputs(ds, out)
+    assert (out / "accuracy.png").read_bytes() == before
+    assert sorted(p.name for p in out.iterdir()) == ["accuracy.md", "accuracy.nc", "accuracy.png"]
