@@ -38,7 +38,7 @@ from matplotlib.ticker import FuncFormatter
 
 from sweep.combine import final
 from sweep.selection import SelectionError, axis_dim, axis_names, choose
-from sweep.store import ENGINE_DIMS, HEADLINE
+from sweep.store import ENGINE_DIMS, HEADLINE, write_atomically
 
 #: Units shown instead of SI ones: value times the factor.
 DISPLAY_UNITS = {"m": (1e6, "µm"), "Pa": (1e-9, "GPa")}
@@ -418,6 +418,9 @@ def write_figures(
     written = []
     for filename, figure in figures.items():
         title = figure.get_suptitle()
-        figure.savefig(folder / filename, dpi=120, metadata={"Title": title})
+        write_atomically(  # whole or not at all, as every file masweep writes
+            folder / filename,
+            lambda p, f=figure, t=title: f.savefig(p, dpi=120, format="png", metadata={"Title": t}),
+        )
         written.append((folder / filename, title))
     return written

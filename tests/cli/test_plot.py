@@ -178,6 +178,22 @@ def test_figures_are_slide_sized_with_labels_from_long_names(smoke):
     assert ax.get_xlabel() == "milling time (min)"
 
 
+def test_a_figure_that_fails_half_written_leaves_the_last_one_whole(smoke, tmp_path, monkeypatch):
+    ds = open_campaign(smoke)
+    written = sorted(path for path, _ in plotting.write_figures(ds, tmp_path, "smoke", ["d50"]))
+    before = [path.read_bytes() for path in written]
+
+    def half(self, target, **kwargs):
+        Path(target).write_bytes(b"\x89PNG half")
+        raise OSError("disk full")
+
+    monkeypatch.setattr(plotting.Figure, "savefig", half)
+    with pytest.raises(OSError, match="disk full"):
+        plotting.write_figures(ds, tmp_path, "smoke", ["d50"])
+    assert [path.read_bytes() for path in written] == before
+    assert sorted(tmp_path.iterdir()) == written  # and no temporary left
+
+
 @pytest.mark.parametrize("under", [False, True], ids=["a-file", "under-a-file"])
 def test_an_out_that_is_not_a_folder_is_one_line_exit_2(smoke, tmp_path, under):
     (tmp_path / "file").write_text("")
