@@ -1,6 +1,7 @@
 /* The records' arithmetic in C: what the numpy statements of model/processes/weighted.py
  * and model/engine/outputs.py compute over every particle at each output time, here in
- * one pass each where numpy takes several.  Those numpy statements are the reference; the
+ * one pass each where numpy takes several; and the one product of kernel.c's time steps
+ * that must round as numpy's (the catch rate, below).  Those numpy statements are the reference; the
  * tests (tests/engine/test_record_arithmetic.py) hold each function here to them bit for
  * bit.
  *
