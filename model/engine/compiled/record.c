@@ -1,9 +1,10 @@
 /* The records' arithmetic in C: what the numpy statements of model/processes/weighted.py
  * and model/engine/outputs.py compute over every particle at each output time, here in
  * one pass each where numpy takes several; and the one product of kernel.c's time steps
- * that must round as numpy's (the catch rate, below).  Those numpy statements are the reference; the
- * tests (tests/engine/test_record_arithmetic.py) hold each function here to them bit for
- * bit.
+ * that must round as numpy's (the catch rate, below).  Those numpy statements are the
+ * reference; the tests (tests/engine/test_record_arithmetic.py) hold each record function
+ * here to them bit for bit, and the mirror cases of tests/engine/test_compiled.py, which
+ * require the same time steps on both kernels, hold the catch rate.
  *
  * Unlike kernel.c, this file is compiled without -ffast-math, with -ffp-contract=off
  * (build.py, record_flags()): every operation is IEEE's, in numpy's order, never fused
